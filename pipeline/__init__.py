@@ -1,0 +1,1 @@
+"""eclimb.pipeline: the offline half (table builds). May import eclimb.runtime."""

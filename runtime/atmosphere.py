@@ -1,0 +1,168 @@
+"""U.S. Standard Atmosphere 1976, tabulated once into a fast interpolant.
+
+The profile comes from the maintained ``ussa1976`` package (the full 1976 standard,
+0–1000 km, geometric altitude); it is not re-derived here. :meth:`Atmosphere.us76`
+samples it once on a uniform grid of geometric altitude and the evaluation is a
+linear interpolation of log-pressure, log-density, temperature and speed of sound on
+that grid: plain array arithmetic that a JIT can compile unchanged.
+
+Outside the tabulated range
+---------------------------
+* **Below 0 m** (the table's bottom) the interpolant continues the first grid cell:
+  log-pressure and log-density linearly, temperature and speed of sound linearly. That
+  follows the standard's own troposphere (constant lapse rate) to within 0.05 % at
+  -500 m and 0.2 % at -1 km; a vehicle that dips below the surface is not stopped by
+  the atmosphere, and nothing flies there for long.
+* **Above the top** (150 km by default) the atmosphere is continued isothermally: T
+  and a are held at their top values, p and ρ decay exponentially with the scale
+  heights of the last grid cell. Densities there are below 2e-9 kg m-3 and fall with a
+  scale height of about 20 km, so aerodynamic forces vanish smoothly.
+
+The 1976 standard defines the speed of sound only up to 86 km. Above it this module
+uses ``a = sqrt(γ R* T / M(z))`` with γ = 1.4 and the standard's local mean molar mass
+M(z) (from its number density), which equals the standard's value at 86 km.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .constants import AIR_HEAT_CAPACITY_RATIO, US76_GAS_CONSTANT
+
+_AVOGADRO = 6.02214076e23
+
+__all__ = ["Atmosphere", "AtmosphereState", "atmosphere_state"]
+
+
+class AtmosphereState(NamedTuple):
+    """Ambient conditions at a set of altitudes (all arrays of the query's shape)."""
+
+    temperature: np.ndarray  #: [K]
+    pressure: np.ndarray  #: [Pa]
+    density: np.ndarray  #: [kg m-3]
+    speed_of_sound: np.ndarray  #: [m s-1]
+
+
+class AtmosphereTable(NamedTuple):
+    """The arrays of a tabulated atmosphere, on a uniform grid of geometric altitude.
+
+    This is what the numerical kernels take: floats and float arrays only.
+    """
+
+    h0: float  #: first altitude of the grid [m]
+    dh: float  #: grid spacing [m]
+    log_pressure: np.ndarray  #: ln(p / Pa)
+    log_density: np.ndarray  #: ln(ρ / (kg m-3))
+    temperature: np.ndarray  #: [K]
+    speed_of_sound: np.ndarray  #: [m s-1]
+
+
+def atmosphere_state(table: AtmosphereTable, h) -> AtmosphereState:
+    """Ambient temperature, pressure, density and speed of sound at altitude ``h``.
+
+    Parameters
+    ----------
+    table : AtmosphereTable
+        The tabulated atmosphere (``Atmosphere.table``).
+    h : array_like
+        Geometric altitude above the surface. [m]
+
+    Returns
+    -------
+    AtmosphereState
+        Temperature [K], pressure [Pa], density [kg m-3], speed of sound [m s-1], each
+        with the shape of ``h``.
+
+    Notes
+    -----
+    Linear interpolation of ln p, ln ρ, T and a on the uniform grid; below the grid the
+    first cell is continued, above it the atmosphere is isothermal (module docstring).
+    """
+    h = np.asarray(h, dtype=np.float64)
+    n = table.temperature.shape[0]
+    x = (h - table.h0) / table.dh
+    top = float(n - 1)
+    above = x > top
+    xc = np.minimum(x, top)
+    i = np.minimum(np.maximum(np.floor(xc), 0.0), top - 1.0).astype(np.int64)
+    w = xc - i
+    lp = table.log_pressure[i] * (1.0 - w) + table.log_pressure[i + 1] * w
+    lr = table.log_density[i] * (1.0 - w) + table.log_density[i + 1] * w
+    t = table.temperature[i] * (1.0 - w) + table.temperature[i + 1] * w
+    a = table.speed_of_sound[i] * (1.0 - w) + table.speed_of_sound[i + 1] * w
+    # Isothermal continuation above the top: exponential decay at the top cell's slope.
+    extra = np.where(above, x - top, 0.0)
+    lp = lp + extra * (table.log_pressure[n - 1] - table.log_pressure[n - 2])
+    lr = lr + extra * (table.log_density[n - 1] - table.log_density[n - 2])
+    return AtmosphereState(t, np.exp(lp), np.exp(lr), a)
+
+
+@dataclass(frozen=True)
+class Atmosphere:
+    """A tabulated model atmosphere.
+
+    Build one with :meth:`us76` (the default everywhere) or :meth:`vacuum` (for
+    validation problems without air). Evaluate with :meth:`__call__`.
+    """
+
+    name: str
+    table: AtmosphereTable
+
+    @classmethod
+    def us76(cls, top: float = 150_000.0, step: float = 25.0) -> "Atmosphere":
+        """U.S. Standard Atmosphere 1976 on 0–``top`` m, sampled every ``step`` m.
+
+        Parameters
+        ----------
+        top : float, optional
+            Top of the tabulated range, at most 1 000 000. [m]
+        step : float, optional
+            Grid spacing; 25 m keeps the interpolant within 1e-5 of the library. [m]
+
+        Returns
+        -------
+        Atmosphere
+        """
+        import ussa1976  # imported here: only the tabulation needs it
+
+        if not (np.isfinite(top) and 1000.0 <= top <= 1_000_000.0):
+            raise ValueError(f"top={top!r} m is outside the allowed range [1000, 1e6] m")
+        if not (np.isfinite(step) and 0.0 < step <= 1000.0):
+            raise ValueError(f"step={step!r} m must be in (0, 1000] m")
+        n = int(round(top / step))
+        z = np.linspace(0.0, n * step, n + 1)
+        ds = ussa1976.compute(z=z, variables=["t", "p", "rho", "n_tot", "cs"])
+        t = ds["t"].values.astype(np.float64)
+        p = ds["p"].values.astype(np.float64)
+        rho = ds["rho"].values.astype(np.float64)
+        molar_mass = rho / ds["n_tot"].values * _AVOGADRO  # [kg mol-1]
+        a = np.sqrt(AIR_HEAT_CAPACITY_RATIO * US76_GAS_CONSTANT * t / molar_mass)
+        cs = ds["cs"].values.astype(np.float64)
+        a = np.where(np.isfinite(cs), cs, a)
+        table = AtmosphereTable(0.0, float(step), np.log(p), np.log(rho), t, a)
+        return cls(f"US Standard Atmosphere 1976 (ussa1976), 0-{n * step:g} m every {step:g} m", table)
+
+    @classmethod
+    def vacuum(cls) -> "Atmosphere":
+        """No air: zero pressure and density everywhere (for validation problems).
+
+        Temperature and speed of sound are placeholders (1 K, 1 m s-1) so that Mach
+        numbers stay finite; with zero density no force depends on them.
+        """
+        z = np.array([0.0, 1.0e6])
+        # exp(-1000) underflows to exactly 0.0, while the logs stay finite.
+        lp = np.full(2, -1000.0)
+        table = AtmosphereTable(0.0, 1.0e6, lp, lp.copy(), np.ones_like(z), np.ones_like(z))
+        return cls("vacuum", table)
+
+    def __call__(self, h) -> AtmosphereState:
+        """Ambient state at geometric altitude ``h`` [m]; see :func:`atmosphere_state`."""
+        return atmosphere_state(self.table, h)
+
+    @property
+    def top(self) -> float:
+        """Top of the tabulated range [m]."""
+        return self.table.h0 + self.table.dh * (self.table.temperature.shape[0] - 1)

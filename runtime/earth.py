@@ -1,0 +1,198 @@
+"""Gravity, energy height and the Coriolis term (METHOD.md §2–3; paper Eqs. 1–2).
+
+Every function takes ``flat_earth`` (keyword): the flat-Earth model of validation
+problems such as the F-4 minimum-time climb, with R → ∞, g = g_s constant, so that
+``E = h + V²/(2 g_s)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .constants import EARTH_RADIUS, EARTH_ROTATION_RATE, G_STANDARD
+
+__all__ = [
+    "gravity",
+    "energy_height",
+    "altitude_from_energy",
+    "speed_from_energy",
+    "coriolis_omega_gamma",
+]
+
+
+def _check_radius(radius: float) -> None:
+    if not (np.isfinite(radius) and radius > 0.0):
+        raise ValueError(f"radius={radius!r} m must be a positive finite number")
+
+
+def gravity(h, *, radius: float = EARTH_RADIUS, flat_earth: bool = False):
+    """Local gravitational acceleration ``g = g_s (R/(R+h))²``.
+
+    Parameters
+    ----------
+    h : array_like
+        Altitude. [m]
+    radius : float, optional
+        Earth radius R. [m]
+    flat_earth : bool, optional
+        If True, ``g = g_s`` everywhere.
+
+    Returns
+    -------
+    ndarray
+        g. [m s-2]
+    """
+    h = np.asarray(h, dtype=np.float64)
+    if flat_earth:
+        return np.full_like(h, G_STANDARD)
+    _check_radius(radius)
+    return G_STANDARD * (radius / (radius + h)) ** 2
+
+
+def energy_height(h, V, *, radius: float = EARTH_RADIUS, flat_earth: bool = False):
+    """Specific energy as a height, ``E = h R/(R+h) + V²/(2 g_s)`` (paper Eq. 2).
+
+    Parameters
+    ----------
+    h : array_like
+        Altitude. [m]
+    V : array_like
+        Speed relative to the rotating Earth. [m s-1]
+    radius : float, optional
+        Earth radius R. [m]
+    flat_earth : bool, optional
+        If True, ``E = h + V²/(2 g_s)``.
+
+    Returns
+    -------
+    ndarray
+        E. [m]
+
+    Notes
+    -----
+    ``h R/(R+h)`` is the potential energy per unit weight of inverse-square gravity
+    referred to the surface, so ``dE/dt = V (T_V − D)/(m g_s)`` exactly (METHOD §3).
+    """
+    h = np.asarray(h, dtype=np.float64)
+    V = np.asarray(V, dtype=np.float64)
+    kinetic = V * V / (2.0 * G_STANDARD)
+    if flat_earth:
+        return h + kinetic
+    _check_radius(radius)
+    return h * radius / (radius + h) + kinetic
+
+
+def _report(name: str, mask: np.ndarray, E: np.ndarray, other: np.ndarray, other_name: str, unit: str, why: str):
+    idx = np.flatnonzero(mask.ravel())[0]
+    raise ValueError(
+        f"{name}: no solution for E={E.ravel()[idx]!r} m with {other_name}={other.ravel()[idx]!r} {unit} "
+        f"({int(mask.sum())} of {mask.size} points): {why}"
+    )
+
+
+def altitude_from_energy(E, V, *, radius: float = EARTH_RADIUS, flat_earth: bool = False):
+    """Altitude at energy ``E`` and speed ``V`` (Eq. 2 solved for h).
+
+    Parameters
+    ----------
+    E : array_like
+        Energy height. [m]
+    V : array_like
+        Speed. [m s-1]
+    radius : float, optional
+        Earth radius R. [m]
+    flat_earth : bool, optional
+        If True, ``h = E − V²/(2 g_s)``.
+
+    Returns
+    -------
+    ndarray
+        h. [m]
+
+    Raises
+    ------
+    ValueError
+        Where ``E − V²/(2 g_s)`` is not below R (no finite altitude has that much
+        potential energy) or an input is not finite.
+    """
+    E, V = np.broadcast_arrays(np.asarray(E, dtype=np.float64), np.asarray(V, dtype=np.float64))
+    y = E - V * V / (2.0 * G_STANDARD)
+    bad = ~np.isfinite(y)
+    if flat_earth:
+        if bad.any():
+            _report("altitude_from_energy", bad, E, V, "V", "m/s", "inputs must be finite")
+        return y
+    _check_radius(radius)
+    bad |= (y >= radius) | (y <= -radius)
+    if bad.any():
+        _report("altitude_from_energy", bad, E, V, "V", "m/s",
+                f"the potential part E - V^2/(2 g_s) must lie in (-R, R), R = {radius} m")
+    return y * radius / (radius - y)
+
+
+def speed_from_energy(E, h, *, radius: float = EARTH_RADIUS, flat_earth: bool = False):
+    """Speed at energy ``E`` and altitude ``h`` (Eq. 2 solved for V ≥ 0).
+
+    Parameters
+    ----------
+    E : array_like
+        Energy height. [m]
+    h : array_like
+        Altitude. [m]
+    radius : float, optional
+        Earth radius R. [m]
+    flat_earth : bool, optional
+        If True, ``V = sqrt(2 g_s (E − h))``.
+
+    Returns
+    -------
+    ndarray
+        V. [m s-1]
+
+    Raises
+    ------
+    ValueError
+        Where the altitude's potential energy exceeds E (no real speed).
+    """
+    E, h = np.broadcast_arrays(np.asarray(E, dtype=np.float64), np.asarray(h, dtype=np.float64))
+    if flat_earth:
+        potential = h
+    else:
+        _check_radius(radius)
+        potential = h * radius / (radius + h)
+    kinetic = E - potential
+    bad = ~np.isfinite(kinetic) | (kinetic < 0.0)
+    if not flat_earth:
+        bad |= h <= -radius
+    if bad.any():
+        _report("speed_from_energy", bad, E, h, "h", "m",
+                "the altitude's potential energy exceeds E, so no real speed exists")
+    return np.sqrt(2.0 * G_STANDARD * kinetic)
+
+
+def coriolis_omega_gamma(latitude, azimuth):
+    """Coriolis term Ω_γ of the flight-path-angle equation (METHOD §3).
+
+    ``Ω_γ = ω_E cos φ sin A``: the component of the Earth's rotation along the normal of
+    the flight plane. On an unturned great circle it is constant, so the launch latitude
+    and azimuth fix it for the whole flight (Clairaut).
+
+    Parameters
+    ----------
+    latitude : array_like
+        Latitude φ. [rad]
+    azimuth : array_like
+        Heading azimuth A, from north towards east. [rad]
+
+    Returns
+    -------
+    ndarray
+        Ω_γ; the γ equation carries ``2 Ω_γ``. [rad s-1]
+    """
+    latitude = np.asarray(latitude, dtype=np.float64)
+    azimuth = np.asarray(azimuth, dtype=np.float64)
+    if not (np.all(np.isfinite(latitude)) and np.all(np.abs(latitude) <= np.pi / 2 + 1e-12)):
+        raise ValueError(f"latitude={latitude!r} rad must be finite and within [-pi/2, pi/2]")
+    if not np.all(np.isfinite(azimuth)):
+        raise ValueError(f"azimuth={azimuth!r} rad must be finite")
+    return EARTH_ROTATION_RATE * np.cos(latitude) * np.sin(azimuth)

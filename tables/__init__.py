@@ -1,0 +1,1 @@
+"""Shipped energy-state tables (netCDF), one per shipped vehicle."""
