@@ -133,17 +133,17 @@ def _transonic_variant(cl: dict, cd: dict, variant: dict) -> tuple[list, list, l
     mach = list(cl["axes"]["mach"])
     cl_rows = [list(r) for r in cl["values"]]
     cd_rows = [list(r) for r in cd["values"]]
-    ref = mach.index(variant["extra_rows"]["CD_equals_row_at_mach"])
+    m_ref = variant["extra_rows"]["CD_equals_row_at_mach"]
     lo = max(i for i, m in enumerate(mach) if m < variant["extra_rows"]["mach"][0])
+    cl_lo, cl_ref, cd_ref = cl_rows[lo], cl_rows[mach.index(m_ref)], cd_rows[mach.index(m_ref)]
     for m_new in variant["extra_rows"]["mach"]:
         k = next(i for i, m in enumerate(mach) if m > m_new)
-        w = (m_new - mach[lo]) / (mach[ref] - mach[lo])
+        w = (m_new - mach[lo]) / (m_ref - mach[lo])
         # rounded to 12 significant digits: the data have 3, the rest is float noise
-        cl_new = [float(f"{(1.0 - w) * a + w * b:.12g}") for a, b in zip(cl_rows[lo], cl_rows[ref])]
+        cl_new = [float(f"{(1.0 - w) * a + w * b:.12g}") for a, b in zip(cl_lo, cl_ref)]
         mach.insert(k, m_new)
         cl_rows.insert(k, cl_new)
-        cd_rows.insert(k, list(cd_rows[ref + (1 if k <= ref else 0)]))
-        ref = mach.index(variant["extra_rows"]["CD_equals_row_at_mach"])
+        cd_rows.insert(k, list(cd_ref))
     return mach, cl_rows, cd_rows
 
 

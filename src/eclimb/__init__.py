@@ -1,3 +1,40 @@
-"""eclimb: energy-state ascent guidance, precomputed as tables and flown fast."""
+"""eclimb: energy-state ascent guidance, precomputed as tables and flown fast.
+
+The public API. Everything here comes from :mod:`eclimb.runtime` (which never imports
+dask); the offline table builds live in :mod:`eclimb.pipeline`.
+"""
+
+from eclimb.runtime.atmosphere import Atmosphere, AtmosphereState
+from eclimb.runtime.earth import (
+    altitude_from_energy,
+    coriolis_omega_gamma,
+    energy_height,
+    gravity,
+    speed_from_energy,
+)
+from eclimb.runtime.eom import STATE_NAMES, eom_rhs, forces
+from eclimb.runtime.vehicle import Vehicle, load_vehicle, shipped_vehicles
+from eclimb.runtime.vehicle_file import VehicleFileError
 
 __version__ = "0.1.0"
+
+#: The vehicle the main job and the examples use when none is named.
+DEFAULT_VEHICLE = "ssto"
+
+__all__ = [
+    "DEFAULT_VEHICLE",
+    "STATE_NAMES",
+    "Atmosphere",
+    "AtmosphereState",
+    "Vehicle",
+    "VehicleFileError",
+    "altitude_from_energy",
+    "coriolis_omega_gamma",
+    "energy_height",
+    "eom_rhs",
+    "forces",
+    "gravity",
+    "load_vehicle",
+    "shipped_vehicles",
+    "speed_from_energy",
+]
