@@ -69,6 +69,8 @@ class _Section:
         self.used: set[str] = set()
 
     def where(self, key: str) -> str:
+        if not key.isprintable():
+            key = repr(key)  # keep every message on one line
         return f"{self.path}.{key}" if self.path and key else (self.path or key)
 
     def fail(self, key: str, value: Any, expected: str, problem: str = "") -> None:
@@ -121,7 +123,10 @@ class _Section:
     def _number(self, key: str, value: Any) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(key, value, "a number")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            value = math.inf
         if not math.isfinite(value):
             self.fail(key, value, "a finite number (no NaN or infinity)")
         return value
@@ -143,6 +148,8 @@ class _Section:
         value = sub._number("value", sub.raw("value"))
         factor = sub._units("units", sub.raw("units"), dimension)
         si = value * factor
+        if not math.isfinite(si):
+            sub.fail("value", value, "a value that is finite in SI units", "overflows")
         if positive and not si > 0.0:
             sub.fail("value", value, "a positive value")
         if nonnegative and not si >= 0.0:
@@ -173,6 +180,8 @@ class _Section:
             vals = [ax._number("values", v) for v in vals]
             factor = ax._units("units", ax.raw("units"), axes[name])
             vals = [v * factor for v in vals]
+            if not all(math.isfinite(v) for v in vals):
+                ax.fail("values", max(vals, key=abs), "values that are finite in SI units", "overflows")
             if len(vals) < min_points:
                 ax.fail("values", vals, f"an axis of at least {min_points} points", "axis too short")
             if any(b <= a for a, b in zip(vals, vals[1:])):
@@ -188,6 +197,8 @@ class _Section:
             sub.fail("values", values, f"a table of shape {shape} (axes {names})", "shape does not match the axes")
         factor = sub._units("units", sub.raw("units"), dimension)
         nums = [sub._number("values", v) * factor for v in flat]
+        if not all(math.isfinite(v) for v in nums):
+            sub.fail("values", max(flat, key=abs), "values that are finite in SI units", "overflows")
         if nonnegative and min(nums) < 0.0:
             sub.fail("values", min(nums), "values >= 0", "negative entry")
         for name in _TEXT_KEYS:
@@ -367,7 +378,7 @@ def parse_vehicle(data: dict, file: str = "<vehicle>") -> dict:
     if fmt != FORMAT:
         top.fail("format", fmt, repr(FORMAT))
     version = top.raw("format_version")
-    if version != FORMAT_VERSION:
+    if isinstance(version, bool) or version != FORMAT_VERSION:
         top.fail("format_version", version, f"{FORMAT_VERSION} (the only version this eclimb reads)")
     name = top.text("name")
     if not name or not all(c.isalnum() or c in "_-" for c in name):

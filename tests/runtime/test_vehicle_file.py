@@ -338,7 +338,7 @@ BAD = [
     # ---- numbers that are finite in the file but not as numbers / in SI
     pytest.param(edit("ssto", setv("mass.maximum.value", 10**400)), F("mass.maximum.value", "; got .*, expected a finite number"),
                  id="integer-too-large-for-float"),
-    pytest.param(edit("ssto", setv("mass.maximum", {"value": 1e308, "units": "t"})), F("mass.maximum", ".*finite"),
+    pytest.param(edit("ssto", setv("mass.maximum", {"value": 1e308, "units": "t"})), F("mass.maximum.value", ": overflows; .*finite in SI"),
                  id="finite-value-overflows-in-si"),
 ]
 
