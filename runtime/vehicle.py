@@ -32,6 +32,8 @@ __all__ = [
     "aerodynamic_coefficients",
     "airbreather_max_thrust",
     "rocket_max_thrust",
+    "duct_pressure",
+    "stagnation_heating",
 ]
 
 #: Model codes in VehicleModel.
@@ -222,6 +224,51 @@ def rocket_max_thrust(model: VehicleModel, pressure):
     thrust = np.maximum(model.rk_vacuum_thrust - pressure * model.rk_exit_area, 0.0)
     flow = np.full(pressure.shape, model.rk_vacuum_thrust / (G_STANDARD * model.rk_isp))
     return thrust, flow
+
+
+def duct_pressure(model: VehicleModel, mach, pressure):
+    """Combustor-entry pressure of the air-breather (METHOD §6).
+
+    Parameters
+    ----------
+    model : VehicleModel
+    mach : array_like
+        Free-stream Mach number. [1]
+    pressure : array_like
+        Ambient pressure. [Pa]
+
+    Returns
+    -------
+    ndarray
+        ``p3 = p∞ [ψ/(ψ(1 − η_c) + η_c)]^(γ/(γ−1))``, ``ψ = min(1 + (γ−1)/2 M², ψ_max)``
+        (Heiser & Pratt's inlet compression relation). Equal to p∞ for a vehicle
+        without a duct-pressure limit (whose limit is then infinite). [Pa]
+    """
+    mach = np.asarray(mach, dtype=np.float64)
+    g = model.duct_gamma
+    psi = np.minimum(1.0 + 0.5 * (g - 1.0) * mach * mach, model.duct_psi_max)
+    eta = model.duct_efficiency
+    return np.asarray(pressure) * (psi / (psi * (1.0 - eta) + eta)) ** (g / (g - 1.0))
+
+
+def stagnation_heating(model: VehicleModel, density, V):
+    """Sutton–Graves stagnation-point convective heat flux ``q̇ = k √(ρ/r_n) V³`` (METHOD §6).
+
+    Parameters
+    ----------
+    model : VehicleModel
+    density : array_like
+        Ambient density. [kg m-3]
+    V : array_like
+        Speed. [m s-1]
+
+    Returns
+    -------
+    ndarray
+        Heat flux; zero for a vehicle without a heating limit. [W m-2]
+    """
+    V = np.asarray(V, dtype=np.float64)
+    return model.heat_constant * np.sqrt(np.asarray(density) / model.heat_nose_radius) * V**3
 
 
 # --------------------------------------------------------------------------------------

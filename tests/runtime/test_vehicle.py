@@ -179,3 +179,46 @@ def test_ssto_masses_and_limits(ssto):
 def test_shipped_vehicles():
     assert eclimb.shipped_vehicles() == ["f4", "f4_1969", "ssto"]
     assert eclimb.DEFAULT_VEHICLE in eclimb.shipped_vehicles()
+
+
+def _on_q_max(vehicle, atmosphere, mach):
+    from scipy.optimize import brentq
+
+    def excess(h):
+        a = atmosphere(h)
+        return 0.5 * a.density * (mach * a.speed_of_sound) ** 2 - vehicle.model.q_max
+
+    h = brentq(excess, 0.0, 80_000.0, xtol=1e-6)
+    a = atmosphere(h)
+    return a, mach * a.speed_of_sound
+
+
+def test_ssto_envelope_limits_bind_where_the_data_says(ssto, atmosphere):
+    """Data README: on q_max the duct limit binds at about M 4.1-6.85 and heating takes over at M 12."""
+    from eclimb.runtime.vehicle import duct_pressure, stagnation_heating
+
+    m = ssto.model
+    ratio = {}
+    for mach in (3.9, 4.3, 6.6, 7.1):
+        a, _ = _on_q_max(ssto, atmosphere, mach)
+        ratio[mach] = float(duct_pressure(m, mach, a.pressure) / m.duct_limit)
+    assert ratio[3.9] < 1.0 < ratio[4.3] and ratio[6.6] > 1.0 > ratio[7.1], ratio
+    a, V = _on_q_max(ssto, atmosphere, 12.0)
+    # q̇_max was chosen as the flux on q_max at M 12; 1 % covers the data's rounding to 1.84 MW/m²
+    assert stagnation_heating(m, a.density, V) / m.heat_limit == pytest.approx(1.0, abs=0.01)
+
+
+def test_envelope_formulas_closed_forms(ssto, f4):
+    from eclimb.runtime.vehicle import duct_pressure, stagnation_heating
+
+    m = ssto.model
+    # below the ψ cap the compression is the isentropic-with-efficiency relation; at M 0 no compression
+    assert duct_pressure(m, 0.0, 1000.0) == pytest.approx(1000.0, rel=1e-15)
+    psi = 1.0 + 0.2 * 9.0
+    assert duct_pressure(m, 3.0, 1000.0) == pytest.approx(1000.0 * (psi / (psi * 0.1 + 0.9)) ** 3.5, rel=1e-14)
+    # above the cap ψ = 7 whatever the Mach number
+    assert duct_pressure(m, 20.0, 1000.0) == duct_pressure(m, 10.0, 1000.0)
+    assert stagnation_heating(m, 0.3, 1000.0) == pytest.approx(1.7415e-4 * np.sqrt(0.3 / 0.3) * 1e9, rel=1e-14)
+    # the F-4 has no envelope limits: infinite limits, zero heating
+    assert f4.model.q_max == math.inf and f4.model.duct_limit == math.inf and f4.model.heat_limit == math.inf
+    assert stagnation_heating(f4.model, 1.2, 500.0) == 0.0
