@@ -1,7 +1,10 @@
 """U.S. Standard Atmosphere 1976, tabulated once into a fast interpolant.
 
-The profile comes from the maintained ``ussa1976`` package (the full 1976 standard,
-0–1000 km, geometric altitude); it is not re-derived here. :meth:`Atmosphere.us76`
+The profile comes from the maintained ``ussa1976`` package (the 1976 standard,
+0–1000 km, geometric altitude); it is not re-derived here. Known upstream deviation:
+above about 100 km that package's pressure and density exceed the published tables
+(p +1.3 % and ρ +0.8 % at 120 km, p +2.5 % at 150 km; temperature is exact), which
+this table inherits; it is immaterial for flight, where q is negligible there. :meth:`Atmosphere.us76`
 samples it once on a uniform grid of geometric altitude and the evaluation is a
 linear interpolation of log-pressure, log-density, temperature and speed of sound on
 that grid: plain array arithmetic that a JIT can compile unchanged.
@@ -120,7 +123,8 @@ class Atmosphere:
         top : float, optional
             Top of the tabulated range, at most 1 000 000. [m]
         step : float, optional
-            Grid spacing; 25 m keeps the interpolant within 1e-5 of the library. [m]
+            Grid spacing; 25 m keeps the interpolant within 4e-4 of the library (the
+            largest errors sit at layer boundaries that fall between nodes). [m]
 
         Returns
         -------

@@ -85,7 +85,7 @@ def energy_height(h, V, *, radius: float = EARTH_RADIUS, flat_earth: bool = Fals
 def _report(name: str, mask: np.ndarray, E: np.ndarray, other: np.ndarray, other_name: str, unit: str, why: str):
     idx = np.flatnonzero(mask.ravel())[0]
     raise ValueError(
-        f"{name}: no solution for E={E.ravel()[idx]!r} m with {other_name}={other.ravel()[idx]!r} {unit} "
+        f"{name}: no solution for E={float(E.ravel()[idx])!r} m with {other_name}={float(other.ravel()[idx])!r} {unit} "
         f"({int(mask.sum())} of {mask.size} points): {why}"
     )
 

@@ -104,10 +104,21 @@ def test_published_mesosphere_at_80km_geopotential(atm):
 
 # US76 Table I, geometric-altitude section (the standard's upper tables are geometric):
 # z = 120 km: T = 360.00 K, p = 2.5381e-3 Pa, rho = 2.222e-8 kg m-3.
+#
+# Known upstream deviation: ussa1976 0.3.4 carries about 7 % too much atomic oxygen
+# above 86 km, so its pressure is +0.26 % at 100 km, +1.29 % at 120 km and +2.45 % at
+# 150 km against the published tables (density +0.78 % at 120 km); temperature is
+# exact. Our table follows the library (the requirement is to match it within 0.1 %,
+# tested below), so here the published p and ρ are held to 1.5 %: enough for the
+# known deviation, small enough to catch a wrong layer or a unit slip. At 120 km
+# q and the air-breather are negligible, so the deviation does not move a trajectory.
+UPPER_RTOL = {"temperature": PUBLISHED_RTOL, "pressure": 0.015, "density": 0.015}
+
+
 @pytest.mark.parametrize("field, value", [("temperature", 360.0), ("pressure", 2.5381e-3), ("density", 2.222e-8)])
 def test_published_values_at_120km_geometric(atm, field, value):
     s = atm(120_000.0)
-    np.testing.assert_allclose(getattr(s, field), value, rtol=PUBLISHED_RTOL)
+    np.testing.assert_allclose(getattr(s, field), value, rtol=UPPER_RTOL[field])
 
 
 def test_sea_level_state_exact(atm):
@@ -116,8 +127,10 @@ def test_sea_level_state_exact(atm):
     s = atm(0.0)
     assert s.temperature == pytest.approx(288.15, rel=1e-12)
     assert s.pressure == pytest.approx(101_325.0, rel=1e-12)
-    # 1.225 is itself rounded: p M0/(R* T) = 1.2250002 kg m-3.
-    assert s.density == pytest.approx(101_325.0 * M0 / (R_STAR * 288.15), rel=1e-12)
+    # US76 Table I lists rho0 = 1.2250 kg m-3 (5 digits: rounding <= 4.1e-5). The library
+    # derives rho via the number density (Boltzmann and Avogadro constants), so it is not
+    # bit-equal to p M0/(R* T); 5e-5 is the published figure's own precision.
+    assert s.density == pytest.approx(1.2250, rel=5e-5)
 
 
 # --------------------------------------------------------------------------------------
@@ -153,12 +166,13 @@ def test_speed_of_sound_above_86km_finite_and_continuous(atm):
     # still reveal any jump between the library's cs and sqrt(gamma R* T / M).
     assert above == pytest.approx(below, rel=1e-5)
     # Above 86 km a = sqrt(gamma R* T / M(z)) with M the local molar mass, so it must
-    # exceed the value with the sea-level molar mass M0 (M decreases with altitude)...
+    # exceed the value with the sea-level molar mass M0 (M < M0 above 80 km)...
     a_m0 = np.sqrt(AIR_HEAT_CAPACITY_RATIO * US76_GAS_CONSTANT * atm(z).temperature / M0)
-    assert np.all(a[z > 90_000.0] > a_m0[z > 90_000.0])
-    # ...and the step between neighbouring 32 m samples is smooth: no jump larger than
-    # 0.1 m/s (the steepest physical gradient here is ~ 1.5 m/s per km).
-    assert np.max(np.abs(np.diff(a))) < 0.1
+    assert np.all(a[z > 86_000.0] > a_m0[z > 86_000.0])
+    # ...and varies smoothly: between neighbouring 32 m samples it changes by at most
+    # 0.5 m/s (the steepest gradient, at 110-120 km where T rises 12 K/km, is ~9 m/s per
+    # km, i.e. 0.3 m/s per sample; switching between M and M0 would jump by ~10 m/s).
+    assert np.max(np.abs(np.diff(a))) < 0.5
 
 
 def test_isothermal_continuation_above_top(atm):
