@@ -423,10 +423,11 @@ def parse_vehicle(data: dict, file: str = "<vehicle>") -> dict:
         "mach_max": lim.quantity("mach_max", "dimensionless", required=False, positive=True),
     }
     if not limits["alpha_min"] < 0.0 < limits["alpha_max"]:
-        lim.fail("alpha_min", (limits["alpha_min"], limits["alpha_max"]),
+        lim.fail("alpha_min" if limits["alpha_min"] >= 0.0 else "alpha_max", (limits["alpha_min"], limits["alpha_max"]),
                  "an angle-of-attack range that brackets zero: alpha_min < 0 < alpha_max", "alpha range does not bracket zero")
     if not limits["load_factor_min"] < 1.0 < limits["load_factor_max"]:
-        lim.fail("load_factor_min", (limits["load_factor_min"], limits["load_factor_max"]),
+        lim.fail("load_factor_min" if limits["load_factor_min"] >= 1.0 else "load_factor_max",
+                 (limits["load_factor_min"], limits["load_factor_max"]),
                  "load_factor_min < 1 < load_factor_max (level flight must be possible)")
     out["limits"] = limits
     lim.finish()
