@@ -195,8 +195,9 @@ def airbreather_max_thrust(model: VehicleModel, mach, V, h, alpha, atm: Atmosphe
             thrust = (1.0 - w) * t_ls + w * thrust
             flow = (1.0 - w) * t_ls / (G_STANDARD * model.ls_isp) + w * flow
     off = mach > model.ab_mach_max
-    thrust = np.where(off, 0.0, thrust) * np.ones(shape)
-    flow = np.where(off, 0.0, flow) * np.ones(shape)
+    # broadcast views, not copies: this sits in the right-hand side's hot path
+    thrust = np.broadcast_to(np.where(off, 0.0, thrust), shape)
+    flow = np.broadcast_to(np.where(off, 0.0, flow), shape)
     return thrust, flow
 
 

@@ -266,6 +266,9 @@ BAD = [
     # ---- limits and ranges
     pytest.param(edit("ssto", setv("limits.alpha_min.value", 0.01)), F("limits.alpha_min", BRACKET), id="alpha-min-positive"),
     pytest.param(edit("f4", setv("limits.alpha_min.value", 0.0)), F("limits.alpha_min", BRACKET), id="alpha-min-zero"),
+    pytest.param(edit("f4", setv("limits.alpha_max.value", -0.01)), F("limits.alpha_max", BRACKET), id="alpha-max-negative"),
+    pytest.param(edit("f4", setv("limits.load_factor_max.value", 0.9)), F("limits.load_factor_max", LOAD_FACTOR),
+                 id="load-factor-max-below-one"),
     pytest.param(edit("ssto", setv("mass.default.value", 200000.0)),
                  F("mass.default", "; got 200000\\.0, expected a mass within \\[63502\\.9, 190000\\.0\\] kg"), id="default-above-maximum"),
     pytest.param(edit("f4", setv("mass.default.value", 12000.0)),
