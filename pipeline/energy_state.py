@@ -1,0 +1,735 @@
+"""The energy-state optimum at given energies and masses (METHOD.md §4–6; Eqs. 5, 7, 8, 9).
+
+At a fixed energy E the candidate speeds run from V(h = h_top) to V(h = 0). For each
+candidate and each throttle vertex (π_a, π_r) ∈ {(1, 0), (0, 1), (1, 1)} the vehicle has,
+the angle of attack comes from Eq. 7 (normal force balance with γ = 0) by a bracketed,
+vectorised root find; the objective is P/Φ (fuel) or P (time). The maxima over V come
+from a grid search and a bracketed refinement of every local maximum: golden section
+inside, bisection onto the edge of the feasible set where a constraint binds. The best
+two separated maxima are kept (``branch`` 0 and 1).
+
+Everything here works on whole arrays of points at once; the only Python loops are over
+iterations of the root finders and over the (at most three) vertices.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import xarray as xr
+
+from eclimb.runtime.atmosphere import Atmosphere, AtmosphereTable, atmosphere_state
+from eclimb.runtime.constants import EARTH_RADIUS, G_STANDARD
+from eclimb.runtime.eom import OBJECTIVES
+from eclimb.runtime.vehicle import (
+    NONE,
+    Vehicle,
+    VehicleModel,
+    aerodynamic_coefficients,
+    airbreather_max_thrust,
+    duct_pressure,
+    rocket_max_thrust,
+    stagnation_heating,
+)
+
+__all__ = [
+    "BRANCH_VARIABLES",
+    "CONSTRAINTS",
+    "DEFAULT_SETTINGS",
+    "VERTICES",
+    "Maxima",
+    "Problem",
+    "branch_values",
+    "check_inputs",
+    "energy_state",
+    "make_problem",
+    "maximise",
+    "solve_alpha",
+    "speed_range",
+    "vertex_values",
+]
+
+#: Throttle vertices (π_a, π_r), in the order of their index.
+VERTICES = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0))
+
+#: Constraint codes, in order (the ``constraint`` variable's flag values). 0 means the
+#: optimum is interior; the others name the edge of the feasible set the optimum sits on.
+CONSTRAINTS = (
+    "none",
+    "q_min",
+    "q_max",
+    "duct",
+    "heating",
+    "alpha_limit",
+    "mach_max",
+    "altitude_max",
+    "ground",
+    "airbreather_mach_max",
+    "no_excess_power",
+)
+_CODE = {name: i for i, name in enumerate(CONSTRAINTS)}
+
+#: Default numerical settings (kept in the table's build configuration).
+DEFAULT_SETTINGS = {
+    "speed_points": 201,  # grid over V at each energy
+    "alpha_scan_step": 0.0873,  # [rad] spacing (at most) of the scan of Eq. 7 that brackets the root
+    "alpha_iterations": 30,  # cap on the Illinois iterations of the alpha root find
+    "golden_iterations": 26,  # on a two-cell bracket: V to about 1e-8 relative
+    "edge_iterations": 22,  # bisection onto a constraint edge inside one cell
+    "same_maximum_rtol": 2e-3,  # two refined maxima closer than this in V are one maximum
+    "jump_rtol": 2e-7,  # bisection of a jump energy, relative in E
+    "jump_window_points": 41,  # grid over each tracked branch's window of speeds
+    "jump_slope_fraction": 0.05,  # dE of the branch slopes at a jump, as a fraction of the cell
+    "energy_block": 64,  # energies per task of a table build
+}
+
+
+class Problem(NamedTuple):
+    """What the kernels need: the vehicle's arrays, the atmosphere and the Earth model."""
+
+    model: VehicleModel
+    atmosphere: AtmosphereTable
+    radius: float
+    flat_earth: bool
+    omega_gamma: float
+    objective: int
+    vertices: tuple  # indices into VERTICES that the vehicle has
+
+
+def make_problem(vehicle: Vehicle, *, objective: str = "fuel", omega_gamma: float = 0.0,
+                 flat_earth: bool = False, radius: float = EARTH_RADIUS,
+                 atmosphere: Atmosphere | None = None) -> Problem:
+    """Check the options and bundle them with the vehicle's arrays.
+
+    Raises
+    ------
+    ValueError
+        For an unknown objective, a non-finite Ω_γ, or Ω_γ ≠ 0 on a flat Earth.
+    """
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective={objective!r} is not an objective; expected 'fuel' or 'time'")
+    if not np.isfinite(omega_gamma):
+        raise ValueError(f"omega_gamma={omega_gamma!r} rad/s must be finite")
+    if flat_earth and omega_gamma != 0.0:
+        raise ValueError(f"omega_gamma={omega_gamma!r} rad/s must be 0 on a flat Earth")
+    if not (np.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius={radius!r} m must be a positive finite number")
+    atm = atmosphere if atmosphere is not None else Atmosphere.us76()
+    verts = []
+    for i, (pa, pr) in enumerate(VERTICES):
+        if pa and not vehicle.has_airbreather:
+            continue
+        if pr and not vehicle.has_rocket:
+            continue
+        verts.append(i)
+    return Problem(vehicle.model, atm.table, float(radius), bool(flat_earth), float(omega_gamma),
+                   OBJECTIVES[objective], tuple(verts))
+
+
+# --------------------------------------------------------------------------------------
+# Geometry of one energy level
+
+def _altitude(pb: Problem, E, V):
+    y = E - V * V / (2.0 * G_STANDARD)
+    if pb.flat_earth:
+        return y
+    return y * pb.radius / (pb.radius - y)
+
+
+def _potential(pb: Problem, h):
+    return h if pb.flat_earth else h * pb.radius / (pb.radius + h)
+
+
+def speed_range(pb: Problem, E):
+    """Candidate speeds at energy E: (V at h_top, V at h = 0, whether h_top is the ceiling).
+
+    h_top is the vehicle's altitude limit where E reaches above it, else the altitude of
+    V = 0 (then the lower speed is a small positive number, since Eq. 7 divides by V).
+    """
+    E = np.asarray(E, dtype=np.float64)
+    v_hi = np.sqrt(2.0 * G_STANDARD * np.maximum(E, 0.0))
+    above = E > _potential(pb, pb.model.altitude_max)
+    kin = np.maximum(E - _potential(pb, pb.model.altitude_max), 0.0)
+    v_lo = np.where(above, np.sqrt(2.0 * G_STANDARD * kin), 1e-3 * v_hi)
+    return v_lo, v_hi, above
+
+
+# --------------------------------------------------------------------------------------
+# Eq. 7 and the values at one vertex
+
+def _normal_force_needed(pb: Problem, h, V, m, g):
+    if pb.flat_earth:
+        return m * g
+    return m * (g - V * V / (pb.radius + h) - 2.0 * pb.omega_gamma * V)
+
+
+def _gravity(pb: Problem, h):
+    if pb.flat_earth:
+        return np.full(np.shape(h), G_STANDARD)
+    return G_STANDARD * (pb.radius / (pb.radius + h)) ** 2
+
+
+def solve_alpha(pb: Problem, h, V, m, pi_a, pi_r, *, scan_step: float = 0.0873, iterations: int = 30):
+    """Angle of attack from Eq. 7: ``T_γ(α) + L(α) = m (g − V²/(R+h) − 2 Ω_γ V)``.
+
+    Parameters
+    ----------
+    pb : Problem
+    h, V, m : array_like
+        Altitude [m], speed [m s-1], mass [kg] (broadcast together).
+    pi_a, pi_r : array_like
+        Throttles. [1]
+    scan_step : float
+        Largest spacing of the coarse scan over [α_min, α_max] that brackets the lowest
+        root (at least the two limits and their midpoint are scanned). [rad]
+    iterations : int
+        Cap on the Illinois (modified regula falsi) iterations.
+
+    Returns
+    -------
+    alpha : ndarray
+        The lowest α in [α_min, α_max] that balances the normal forces; NaN where none. [rad]
+
+    Notes
+    -----
+    The air-breather's thrust is affine in α in both engine models (capture area
+    ∝ 1 + k_α α, or independent of α), so it is evaluated at the two α limits once and
+    interpolated; the aerodynamics are evaluated at every iterate.
+    """
+    model = pb.model
+    h, V, m, pi_a, pi_r = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (h, V, m, pi_a, pi_r)))
+    atm = atmosphere_state(pb.atmosphere, h)
+    mach = V / atm.speed_of_sound
+    q_s = 0.5 * atm.density * V * V * model.area
+    a0, a1 = model.alpha_min, model.alpha_max
+    t_lo = pi_a * airbreather_max_thrust(model, mach, V, h, a0, atm)[0]
+    t_hi = pi_a * airbreather_max_thrust(model, mach, V, h, a1, atm)[0]
+    t_r = pi_r * rocket_max_thrust(model, atm.pressure)[0]
+    need = _normal_force_needed(pb, h, V, m, _gravity(pb, h))
+    fv = model.thrust_vector_factor
+
+    def f(alpha):
+        s = (alpha - a0) / (a1 - a0)
+        t_a = t_lo + s * (t_hi - t_lo)
+        cl, _ = aerodynamic_coefficients(model, mach, alpha)
+        normal = fv * (t_a * np.sin(alpha + model.ab_offset) + t_r * np.sin(alpha + model.rk_offset))
+        return q_s * cl + normal - need
+
+    # Coarse scan: the first sign change from below to at-or-above the needed force.
+    scan = np.linspace(a0, a1, max(3, int(np.ceil((a1 - a0) / scan_step)) + 1))
+    lo = np.full(h.shape, np.nan)
+    hi = np.full(h.shape, np.nan)
+    f_lo = np.full(h.shape, np.nan)
+    f_hi = np.full(h.shape, np.nan)
+    found = np.zeros(h.shape, dtype=bool)
+    prev_a = scan[0]
+    prev_f = f(np.full(h.shape, prev_a))
+    exact = prev_f == 0.0
+    for a in scan[1:]:
+        cur_f = f(np.full(h.shape, a))
+        hit = ~found & (prev_f < 0.0) & (cur_f >= 0.0)
+        lo = np.where(hit, prev_a, lo)
+        hi = np.where(hit, a, hi)
+        f_lo = np.where(hit, prev_f, f_lo)
+        f_hi = np.where(hit, cur_f, f_hi)
+        found |= hit
+        prev_a, prev_f = a, cur_f
+    alpha = np.where(exact, a0, np.nan)
+    found &= ~exact
+    if not found.any():
+        return alpha
+    idx = np.flatnonzero(found.ravel())
+    sub = lambda x: x.ravel()[idx]  # noqa: E731
+    lo, hi, f_lo, f_hi = sub(lo), sub(hi), sub(f_lo), sub(f_hi)
+    mach_s, q_s_s, t_lo_s, t_hi_s, t_r_s, need_s = (sub(x) for x in (mach, q_s, t_lo, t_hi, t_r, need))
+
+    def f_sub(alpha, keep):
+        s = (alpha - a0) / (a1 - a0)
+        t_a = t_lo_s[keep] + s * (t_hi_s[keep] - t_lo_s[keep])
+        cl, _ = aerodynamic_coefficients(model, mach_s[keep], alpha)
+        normal = fv * (t_a * np.sin(alpha + model.ab_offset) + t_r_s[keep] * np.sin(alpha + model.rk_offset))
+        return q_s_s[keep] * cl + normal - need_s[keep]
+
+    # Illinois iterations, all points at once; converged points drop out.
+    root = 0.5 * (lo + hi)
+    active = np.arange(lo.size)
+    side = np.zeros(lo.size, dtype=np.int8)
+    tol = 1e-9  # rad
+    for _ in range(int(iterations)):
+        if active.size == 0:
+            break
+        a, b, fa, fb = lo[active], hi[active], f_lo[active], f_hi[active]
+        c = (a * fb - b * fa) / (fb - fa)
+        c = np.where(np.isfinite(c) & (c > a) & (c < b), c, 0.5 * (a + b))
+        fc = f_sub(c, active)
+        root[active] = c
+        left = fc < 0.0  # root in [c, b]
+        st = side[active]
+        # Illinois: halve the retained end's value when the same end survives twice.
+        new_fb = np.where(left & (st == 1), 0.5 * fb, fb)
+        new_fa = np.where(~left & (st == -1), 0.5 * fa, fa)
+        lo[active] = np.where(left, c, a)
+        f_lo[active] = np.where(left, fc, new_fa)
+        hi[active] = np.where(left, b, c)
+        f_hi[active] = np.where(left, new_fb, fc)
+        side[active] = np.where(left, 1, -1)
+        done = (fc == 0.0) | (hi[active] - lo[active] < tol)
+        active = active[~done]
+    out = alpha.ravel().copy()
+    out[idx] = root
+    return out.reshape(h.shape)
+
+
+class VertexValues(NamedTuple):
+    """Values at a speed and a throttle vertex (arrays of the broadcast shape)."""
+
+    h: np.ndarray  #: [m]
+    alpha: np.ndarray  #: [rad], NaN where Eq. 7 has no solution
+    mach: np.ndarray  #: [1]
+    q: np.ndarray  #: [Pa]
+    T_V: np.ndarray  #: thrust along the velocity [N]
+    D: np.ndarray  #: drag [N]
+    P: np.ndarray  #: specific excess power dE/dt [m s-1]
+    beta_a: np.ndarray  #: [kg s-1]
+    beta_r: np.ndarray  #: [kg s-1]
+    code: np.ndarray  #: 0 feasible, else the CONSTRAINTS code that is violated
+
+
+def _values(pb: Problem, E, V, m, pi_a, pi_r, settings) -> VertexValues:
+    model = pb.model
+    E, V, m, pi_a, pi_r = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (E, V, m, pi_a, pi_r)))
+    h = _altitude(pb, E, V)
+    alpha = solve_alpha(pb, h, V, m, pi_a, pi_r, scan_step=settings["alpha_scan_step"],
+                        iterations=settings["alpha_iterations"])
+    atm = atmosphere_state(pb.atmosphere, h)
+    mach = V / atm.speed_of_sound
+    q = 0.5 * atm.density * V * V
+    a = np.where(np.isnan(alpha), 0.0, alpha)
+    cl, cd = aerodynamic_coefficients(model, mach, a)
+    D = q * model.area * cd
+    t_a, b_a = airbreather_max_thrust(model, mach, V, h, a, atm)
+    t_r, b_r = rocket_max_thrust(model, atm.pressure)
+    fv = model.thrust_vector_factor
+    T_V = fv * (pi_a * t_a * np.cos(a + model.ab_offset) + pi_r * t_r * np.cos(a + model.rk_offset))
+    P = V * (T_V - D) / (m * G_STANDARD)
+    code = np.zeros(E.shape, dtype=np.int8)
+
+    def mark(cond, name):
+        np.copyto(code, np.int8(_CODE[name]), where=(code == 0) & cond)
+
+    breathing = pi_a > 0.0
+    mark(h < -1e-9 * np.maximum(E, 1.0), "ground")
+    mark(h > model.altitude_max * (1 + 1e-12) + 1e-9, "altitude_max")
+    mark(mach > model.mach_max, "mach_max")
+    mark(q > model.q_max, "q_max")
+    mark(stagnation_heating(model, atm.density, V) > model.heat_limit, "heating")
+    mark(breathing & (mach > model.ab_mach_max), "airbreather_mach_max")
+    mark(breathing & (mach >= model.q_min_mach) & (q < model.q_min), "q_min")
+    mark(breathing & (duct_pressure(model, mach, atm.pressure) > model.duct_limit), "duct")
+    mark(np.isnan(alpha), "alpha_limit")
+    mark(~(P > 0.0), "no_excess_power")
+    return VertexValues(h, alpha, mach, q, T_V, D, P, pi_a * b_a, pi_r * b_r, code)
+
+
+def _weights(model: VehicleModel, K):
+    return 1.0 + K / model.ab_density, 1.0 + K / model.rk_density
+
+
+def _phi(pb: Problem, vals: VertexValues, K):
+    """Cost rate Φ = β_a (1 + K/ρ_a) + β_r (1 + K/ρ_r) (fuel), or 1 (time). [kg s-1 or 1]"""
+    if pb.objective == OBJECTIVES["time"]:
+        return np.ones_like(vals.P)
+    w_a, w_r = _weights(pb.model, K)
+    return vals.beta_a * w_a + vals.beta_r * w_r
+
+
+def _objective(pb: Problem, vals: VertexValues, K):
+    """J = P/Φ (fuel) or P (time); −inf where infeasible."""
+    if pb.objective == OBJECTIVES["time"]:
+        J = vals.P
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            J = vals.P / _phi(pb, vals, K)
+    return np.where(vals.code == 0, J, -np.inf)
+
+
+def vertex_values(vehicle: Vehicle, E, V, m, K=0.0, *, objective: str = "fuel", omega_gamma: float = 0.0,
+                  flat_earth: bool = False, atmosphere: Atmosphere | None = None) -> xr.Dataset:
+    """P, Φ and P/Φ at given speeds for every throttle vertex (the map behind Fig. 5).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    E, V, m, K : array_like
+        Energy height [m], speed [m s-1], mass [kg], fuel-volume weight [kg m-3]; broadcast.
+    objective, omega_gamma, flat_earth, atmosphere
+        As for :func:`energy_state`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Over a ``vertex`` dimension and the broadcast shape (dims ``dim_0``…):
+        ``h``, ``alpha``, ``mach``, ``q``, ``T_V``, ``D``, ``P``, ``Phi``, ``objective_value``
+        (P/Φ or P; NaN where infeasible) and ``constraint`` (the violated constraint's code).
+    """
+    pb = make_problem(vehicle, objective=objective, omega_gamma=omega_gamma, flat_earth=flat_earth,
+                      atmosphere=atmosphere)
+    E, V, m, K = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (E, V, m, K)))
+    check_inputs(vehicle, E, m, K)
+    out = []
+    for iv in pb.vertices:
+        pa, pr = VERTICES[iv]
+        vals = _values(pb, E, V, m, pa, pr, DEFAULT_SETTINGS)
+        J = _objective(pb, vals, K)
+        out.append((vals, J, _phi(pb, vals, K)))
+    dims = ("vertex",) + tuple(f"dim_{i}" for i in range(E.ndim))
+    data = {name: (dims, np.stack([getattr(v, name) for v, _, _ in out]))
+            for name in ("h", "alpha", "mach", "q", "T_V", "D", "P")}
+    data["Phi"] = (dims, np.stack([p for _, _, p in out]))
+    data["objective_value"] = (dims, np.stack([np.where(np.isfinite(J), J, np.nan) for _, J, _ in out]))
+    data["constraint"] = (dims, np.stack([v.code for v, _, _ in out]))
+    ds = xr.Dataset(data, coords={"vertex": list(pb.vertices),
+                                  "pi_a": ("vertex", [VERTICES[i][0] for i in pb.vertices]),
+                                  "pi_r": ("vertex", [VERTICES[i][1] for i in pb.vertices])})
+    return ds
+
+
+# --------------------------------------------------------------------------------------
+# Maximisation over V
+
+class Maxima(NamedTuple):
+    """The best two separated maxima at each point (arrays with a trailing axis of 2)."""
+
+    V: np.ndarray  #: [m s-1], NaN where absent
+    J: np.ndarray  #: objective value, −inf where absent
+    vertex: np.ndarray  #: index into VERTICES, −1 where absent
+    constraint: np.ndarray  #: CONSTRAINTS code of the edge the maximum sits on (0 interior)
+
+
+def _eval_J(pb, E, V, m, K, vertex, settings):
+    pa = np.asarray(VERTICES, dtype=np.float64)[vertex, 0]
+    pr = np.asarray(VERTICES, dtype=np.float64)[vertex, 1]
+    vals = _values(pb, E, V, m, pa, pr, settings)
+    return _objective(pb, vals, K), vals.code
+
+
+def _edge(pb, E, m, K, vertex, v_in, v_out, settings):
+    """Bisect between a feasible speed and an infeasible one onto the feasible edge."""
+    a, b = v_in.copy(), v_out.copy()
+    for _ in range(settings["edge_iterations"]):
+        c = 0.5 * (a + b)
+        J, _ = _eval_J(pb, E, c, m, K, vertex, settings)
+        ok = np.isfinite(J)
+        a = np.where(ok, c, a)
+        b = np.where(ok, b, c)
+    _, code_out = _eval_J(pb, E, b, m, K, vertex, settings)
+    return a, code_out
+
+
+def _golden(pb, E, m, K, vertex, a, b, settings):
+    """Golden-section maximisation of J on [a, b] (J −inf where infeasible)."""
+    r = 0.5 * (np.sqrt(5.0) - 1.0)
+    c = b - r * (b - a)
+    d = a + r * (b - a)
+    fc, _ = _eval_J(pb, E, c, m, K, vertex, settings)
+    fd, _ = _eval_J(pb, E, d, m, K, vertex, settings)
+    for _ in range(settings["golden_iterations"]):
+        keep_left = fc >= fd  # the maximum is in [a, d]
+        b = np.where(keep_left, d, b)
+        a = np.where(keep_left, a, c)
+        c_new = np.where(keep_left, b - r * (b - a), d)
+        d_new = np.where(keep_left, c, a + r * (b - a))
+        f_new, _ = _eval_J(pb, E, np.where(keep_left, c_new, d_new), m, K, vertex, settings)
+        fc, fd = np.where(keep_left, f_new, fd), np.where(keep_left, fc, f_new)
+        c, d = c_new, d_new
+    take_c = fc >= fd
+    return np.where(take_c, c, d), np.where(take_c, fc, fd)
+
+
+def maximise(pb: Problem, E, m, K, v_lo, v_hi, settings=None, n_grid: int | None = None,
+             window: bool = False) -> Maxima:
+    """Best two separated local maxima of the objective over V ∈ [v_lo, v_hi].
+
+    Parameters
+    ----------
+    pb : Problem
+    E, m : ndarray, shape (N,)
+        Energy [m] and mass [kg] of each point.
+    K : ndarray, shape (N,) or (N, nK)
+        Fuel-volume weight(s) [kg m-3] of each point; with several, the speed grid is
+        solved once and shared by them.
+    v_lo, v_hi : ndarray, shape (N,)
+        Speed interval searched at each point. [m s-1]
+    settings : dict, optional
+        Numerical settings (:data:`DEFAULT_SETTINGS`).
+    n_grid : int, optional
+        Grid points over V (default ``settings["speed_points"]``).
+    window : bool, optional
+        The interval is a window inside the speed range (tracking one branch): a maximum
+        on an end of the window that is not an end of the range is not a maximum.
+
+    Returns
+    -------
+    Maxima
+        Arrays of shape (N, 2), or (N·nK, 2) with rows ordered point-major for 2-D K: the
+        global maximum first, then the second-best maximum that is separated from it
+        (more than ``same_maximum_rtol`` apart in V).
+    """
+    s = dict(DEFAULT_SETTINGS if settings is None else settings)
+    n = int(s["speed_points"] if n_grid is None else n_grid)
+    K = np.asarray(K, dtype=np.float64)
+    K2 = K[:, None] if K.ndim == 1 else K
+    nK = K2.shape[1]
+    frac = np.linspace(0.0, 1.0, n)
+    Vg0 = v_lo[:, None] + (v_hi - v_lo)[:, None] * frac[None, :]
+    # The grid stage (Eq. 7 at every speed and vertex) does not depend on K: solve it once
+    # per point and evaluate the objective for every K; from here on, one row per (point, K).
+    grid_J = []
+    for iv in pb.vertices:
+        vals = _values(pb, E[:, None], Vg0, m[:, None], VERTICES[iv][0], VERTICES[iv][1], s)
+        expand = vals._replace(P=vals.P[:, None], beta_a=vals.beta_a[:, None], beta_r=vals.beta_r[:, None],
+                               code=vals.code[:, None])
+        J = np.broadcast_to(_objective(pb, expand, K2[:, :, None]), (E.shape[0], nK, n))
+        grid_J.append(J.reshape(-1, n))
+    E = np.repeat(E, nK)
+    m = np.repeat(m, nK)
+    K = K2.ravel()
+    Vg = np.repeat(Vg0, nK, axis=0)
+    N = E.shape[0]
+    cand_p, cand_v, cand_lo, cand_hi, cand_lo_in, cand_hi_in, cand_i = [], [], [], [], [], [], []
+    for iv, J in zip(pb.vertices, grid_J):
+        pad = np.full((N, 1), -np.inf)
+        left = np.concatenate([pad, J[:, :-1]], axis=1)
+        right = np.concatenate([J[:, 1:], pad], axis=1)
+        peak = np.isfinite(J) & (J >= left) & (J > right)
+        # plateaus: J == right counts once, at the right end of the run (J > right there)
+        p, i = np.nonzero(peak)
+        il = np.maximum(i - 1, 0)
+        ir = np.minimum(i + 1, n - 1)
+        cand_p.append(p)
+        cand_v.append(np.full(p.shape, iv))
+        cand_lo.append(Vg[p, il])
+        cand_hi.append(Vg[p, ir])
+        cand_lo_in.append((i > 0) & np.isfinite(J[p, il]))
+        cand_hi_in.append((i < n - 1) & np.isfinite(J[p, ir]))
+        cand_i.append(Vg[p, i])
+    p = np.concatenate(cand_p)
+    vert = np.concatenate(cand_v)
+    lo = np.concatenate(cand_lo)
+    hi = np.concatenate(cand_hi)
+    lo_in = np.concatenate(cand_lo_in)
+    hi_in = np.concatenate(cand_hi_in)
+    v_peak = np.concatenate(cand_i)
+    Ep, mp, Kp = E[p], m[p], K[p]
+    # Edges: where the neighbour is infeasible, bisect onto the feasible edge.
+    code_lo = np.zeros(p.shape, dtype=np.int8)
+    code_hi = np.zeros(p.shape, dtype=np.int8)
+    at_lo_end = ~lo_in & (lo == v_peak)  # the peak is the first grid point: the range end is the edge
+    at_hi_end = ~hi_in & (hi == v_peak)
+    need = ~lo_in & ~at_lo_end
+    if need.any():
+        e, c = _edge(pb, Ep[need], mp[need], Kp[need], vert[need], v_peak[need], lo[need], s)
+        lo[need] = e
+        code_lo[need] = c
+    need = ~hi_in & ~at_hi_end
+    if need.any():
+        e, c = _edge(pb, Ep[need], mp[need], Kp[need], vert[need], v_peak[need], hi[need], s)
+        hi[need] = e
+        code_hi[need] = c
+    # range ends: the ceiling (or V -> 0) at the low-speed end, the ground at the high-speed end
+    r_lo, r_hi, ceiling = speed_range(pb, Ep)
+    code_lo[at_lo_end] = np.where(ceiling[at_lo_end], _CODE["altitude_max"], _CODE["alpha_limit"])
+    code_hi[at_hi_end] = _CODE["ground"]
+    if window:  # an end of the window inside the range: no maximum there
+        code_lo[at_lo_end & (lo > r_lo * (1 + 1e-12))] = -1
+        code_hi[at_hi_end & (hi < r_hi * (1 - 1e-12))] = -1
+    edge_lo = ~lo_in
+    edge_hi = ~hi_in
+    v_in, j_in = _golden(pb, Ep, mp, Kp, vert, lo, hi, s)
+    v_best, j_best, code = v_in, j_in, np.zeros(p.shape, dtype=np.int8)
+    for is_edge, v_e, c_e in ((edge_lo, lo, code_lo), (edge_hi, hi, code_hi)):
+        if is_edge.any():
+            j_e = np.full(p.shape, -np.inf)
+            j_e[is_edge], _ = _eval_J(pb, Ep[is_edge], v_e[is_edge], mp[is_edge], Kp[is_edge], vert[is_edge], s)
+            # the edge wins unless the interior maximum is clearly better
+            better = is_edge & (j_e >= j_best - 1e-9 * np.abs(j_best))
+            v_best = np.where(better, v_e, v_best)
+            j_best = np.where(better, j_e, j_best)
+            code = np.where(better, c_e, code)
+    j_best = np.where(code < 0, -np.inf, j_best)
+    return _select(pb, E, m, K, p, vert, v_best, j_best, code, s)
+
+
+def _select(pb, E, m, K, p, vert, V, J, code, s) -> Maxima:
+    """Keep maxima of the envelope over vertices; merge duplicates; take the best two."""
+    N = E.shape[0]
+    ok = np.isfinite(J)
+    # A vertex's maximum is a maximum of the envelope only if no other vertex beats it there.
+    for iv in pb.vertices:
+        other = vert != iv
+        if not (other & ok).any():
+            continue
+        idx = np.flatnonzero(other & ok)
+        Jo, _ = _eval_J(pb, E[p[idx]], V[idx], m[p[idx]], K[p[idx]], np.full(idx.shape, iv), s)
+        beaten = Jo > J[idx] * (1.0 + 1e-9) + 1e-300
+        ok[idx[beaten]] = False
+    p, vert, V, J, code = p[ok], vert[ok], V[ok], J[ok], code[ok]
+    order = np.lexsort((-J, p))
+    p, vert, V, J, code = p[order], vert[order], V[order], J[order], code[order]
+    out_V = np.full((N, 2), np.nan)
+    out_J = np.full((N, 2), -np.inf)
+    out_vert = np.full((N, 2), -1, dtype=np.int8)
+    out_code = np.zeros((N, 2), dtype=np.int8)
+    if p.size == 0:
+        return Maxima(out_V, out_J, out_vert, out_code)
+    first = np.r_[True, p[1:] != p[:-1]]
+    start = np.flatnonzero(first)
+    group_start = np.repeat(start, np.diff(np.r_[start, p.size]))
+    best = group_start
+    out_V[p[first], 0] = V[first]
+    out_J[p[first], 0] = J[first]
+    out_vert[p[first], 0] = vert[first]
+    out_code[p[first], 0] = code[first]
+    separated = np.abs(V - V[best]) > s["same_maximum_rtol"] * V[best]
+    second = separated & ~first
+    # the first separated candidate of each group (candidates are sorted by J within the group)
+    cand = np.flatnonzero(second)
+    if cand.size:
+        gp = p[cand]
+        firsts = np.r_[True, gp[1:] != gp[:-1]]
+        cand = cand[firsts]
+        out_V[p[cand], 1] = V[cand]
+        out_J[p[cand], 1] = J[cand]
+        out_vert[p[cand], 1] = vert[cand]
+        out_code[p[cand], 1] = code[cand]
+    return Maxima(out_V, out_J, out_vert, out_code)
+
+
+#: Variables of a branch, with their attributes (the table uses the same names).
+BRANCH_VARIABLES = {
+    "V": ("m s-1", "energy-state speed V*"),
+    "h": ("m", "energy-state altitude h*"),
+    "mach": ("1", "Mach number at the optimum"),
+    "alpha": ("rad", "angle of attack from the normal force balance (Eq. 7)"),
+    "pi_a": ("1", "air-breather throttle (1: admissible equivalence ratio, 0: duct closed)"),
+    "pi_r": ("1", "rocket throttle"),
+    "T_V": ("N", "thrust along the velocity"),
+    "D": ("N", "drag"),
+    "P": ("m s-1", "specific excess power dE/dt"),
+    "Phi": ("kg s-1", "cost rate: fuel flow weighted by 1 + K/rho (fuel objective), or 1 (time)"),
+    "P_over_Phi": ("m kg-1", "energy gained per unit cost, P/Phi (fuel objective) or P (time)"),
+    "q": ("Pa", "dynamic pressure"),
+    "constraint": ("1", "edge of the feasible set the optimum sits on"),
+    "valid": ("1", "whether this maximum exists"),
+}
+
+
+def branch_values(pb: Problem, E, m, K, mx: Maxima, settings) -> dict[str, np.ndarray]:
+    """Every branch variable at the maxima ``mx`` (shape (N, 2)), NaN where absent."""
+    valid = mx.vertex >= 0
+    vert = np.where(valid, mx.vertex, pb.vertices[0])
+    Vs = np.where(valid, mx.V, 0.5 * (speed_range(pb, E)[0] + speed_range(pb, E)[1])[:, None])
+    pa = np.asarray(VERTICES)[vert, 0]
+    pr = np.asarray(VERTICES)[vert, 1]
+    vals = _values(pb, E[:, None], Vs, m[:, None], pa, pr, settings)
+    phi = _phi(pb, vals, K[:, None])
+    out = {"V": mx.V, "h": vals.h, "mach": vals.mach, "alpha": vals.alpha, "pi_a": pa, "pi_r": pr,
+           "T_V": vals.T_V, "D": vals.D, "P": vals.P, "Phi": phi, "P_over_Phi": vals.P / phi, "q": vals.q}
+    nan = np.nan
+    out = {k: np.where(valid, np.asarray(v, dtype=np.float64), nan) for k, v in out.items()}
+    out["constraint"] = np.where(valid, mx.constraint, 0).astype(np.int8)
+    out["valid"] = valid
+    return out
+
+
+def variable_attrs(name: str, units: str, long_name: str) -> dict:
+    attrs = {"units": units, "long_name": long_name}
+    if name == "constraint":
+        attrs["flag_values"] = np.arange(len(CONSTRAINTS), dtype=np.int8)
+        attrs["flag_meanings"] = " ".join(CONSTRAINTS)
+        del attrs["units"]
+    if name == "valid":
+        del attrs["units"]
+    return attrs
+
+
+def energy_state(vehicle: Vehicle, E, m, K=0.0, objective: str = "fuel", omega_gamma: float = 0.0,
+                 flat_earth: bool = False, *, atmosphere: Atmosphere | None = None,
+                 settings: dict | None = None) -> xr.Dataset:
+    """The energy-state optimum (Eq. 8) at energies ``E`` and masses ``m``.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    E : array_like
+        Energy height (Eq. 2). [m]
+    m : array_like
+        Vehicle mass, within the vehicle's mass range. [kg]
+    K : array_like, optional
+        Fuel-volume weight of the cost (Eq. 3), ≥ 0. [kg m-3]
+    objective : {"fuel", "time"}
+        Maximise P/Φ with Φ = β_a (1 + K/ρ_a) + β_r (1 + K/ρ_r), or P (Φ = 1).
+    omega_gamma : float
+        Coriolis term Ω_γ of Eq. 7. [rad s-1]
+    flat_earth : bool
+        R → ∞, g = g_s (validation problems).
+    atmosphere : Atmosphere, optional
+        Default US 1976.
+    settings : dict, optional
+        Numerical settings, :data:`DEFAULT_SETTINGS` by default.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimension ``branch`` (0: the global maximum over V; 1: the second-best separated
+        local maximum) and the broadcast dims of the inputs (their own dims if they are
+        DataArrays, else ``dim_0``…), holding the :data:`BRANCH_VARIABLES`. Where a
+        branch does not exist (no feasible speed, or a single maximum) ``valid`` is False
+        and the values are NaN.
+
+    Raises
+    ------
+    ValueError
+        For E ≤ 0, a mass outside the vehicle's range, K < 0 or bad options.
+    """
+    settings = dict(DEFAULT_SETTINGS if settings is None else settings)
+    pb = make_problem(vehicle, objective=objective, omega_gamma=omega_gamma, flat_earth=flat_earth,
+                      atmosphere=atmosphere)
+    if any(isinstance(x, xr.DataArray) for x in (E, m, K)):
+        Ea, ma, Ka = xr.broadcast(*(x if isinstance(x, xr.DataArray) else xr.DataArray(x) for x in (E, m, K)))
+        dims, coords = Ea.dims, Ea.coords
+        E, m, K = (np.asarray(x.values, dtype=np.float64) for x in (Ea, ma, Ka))
+    else:
+        E, m, K = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (E, m, K)))
+        dims, coords = tuple(f"dim_{i}" for i in range(E.ndim)), {}
+    check_inputs(vehicle, E, m, K)
+    shape = E.shape
+    Ef, mf, Kf = (np.ascontiguousarray(x).ravel() for x in (E, m, K))
+    v_lo, v_hi, _ = speed_range(pb, Ef)
+    mx = maximise(pb, Ef, mf, Kf, v_lo, v_hi, settings)
+    vals = branch_values(pb, Ef, mf, Kf, mx, settings)
+    data = {}
+    for name, (units, long_name) in BRANCH_VARIABLES.items():
+        arr = np.moveaxis(vals[name].reshape(shape + (2,)), -1, 0)
+        data[name] = (("branch",) + tuple(dims), arr, variable_attrs(name, units, long_name))
+    ds = xr.Dataset(data, coords=dict(coords))
+    ds = ds.assign_coords(branch=("branch", np.array([0, 1]), {"long_name": "0: global maximum, 1: second maximum"}))
+    ds.attrs.update(vehicle=vehicle.name, vehicle_sha256=vehicle.sha256, objective=objective,
+                    omega_gamma=float(omega_gamma), flat_earth=int(bool(flat_earth)))
+    return ds
+
+
+def check_inputs(vehicle: Vehicle, E, m, K) -> None:
+    """Refuse E ≤ 0, a mass outside the vehicle's range and K < 0, naming the value."""
+    if not np.all(np.isfinite(E)) or np.any(E <= 0.0):
+        bad = float(E[~(np.isfinite(E) & (E > 0.0))].ravel()[0])
+        raise ValueError(f"E={bad!r} m: energies must be finite and > 0")
+    lo, hi = vehicle.mass_range
+    bad = ~(np.isfinite(m) & (m >= lo) & (m <= hi))
+    if bad.any():
+        raise ValueError(f"m={float(m[bad].ravel()[0])!r} kg is outside the mass range of vehicle "
+                         f"{vehicle.name!r}: expected {lo:g} to {hi:g} kg")
+    bad = ~(np.isfinite(K) & (K >= 0.0))
+    if bad.any():
+        raise ValueError(f"K={float(K[bad].ravel()[0])!r} kg/m3 must be a finite number >= 0")
