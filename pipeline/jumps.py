@@ -1,0 +1,179 @@
+"""Jumps of the energy-state path along E (METHOD.md §7).
+
+A jump is an energy Ē at which the global maximiser over V switches between two
+separated local maxima (one of which may sit on a constraint edge, Fig. 10). On the
+table's energy grid a jump shows as a swap: the best maximum after the cell is the
+continuation of the second-best before it, or the best before it continues as the
+second-best after it. Each swap is refined by bisection on E until the two maxima,
+each tracked in its own window of speeds, are equal (relative tolerance 1e-6 in Ē
+by default); if one maximum ceases to exist inside the cell (it runs into the edge of
+the feasible set), the refinement converges on that energy instead.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .energy_state import Problem, branch_values, maximise, speed_range
+
+__all__ = ["JUMP_KINDS", "Jumps", "find_jump_cells", "refine_jumps"]
+
+#: Jump kind codes: 1 dive (h1 > h2), 2 climb (h1 < h2).
+JUMP_KINDS = ("none", "dive", "climb")
+
+
+class Jumps(NamedTuple):
+    """Refined jumps (1-D arrays, one entry per jump)."""
+
+    column: np.ndarray  #: index of the (mass, K) column the jump belongs to
+    E: np.ndarray  #: Ē [m]
+    V1: np.ndarray  #: speed of the branch before the jump [m s-1]
+    V2: np.ndarray  #: speed of the branch after it [m s-1]
+    h1: np.ndarray  #: [m]
+    h2: np.ndarray  #: [m]
+    gamma1: np.ndarray  #: flight-path angle of branch 1 when flown, sin γ = (dh/dE) P / V [rad]
+    gamma2: np.ndarray  #: [rad]
+    J1: np.ndarray  #: objective of branch 1 at Ē
+    J2: np.ndarray  #: objective of branch 2 at Ē
+    kind: np.ndarray  #: JUMP_KINDS code
+    constraint1: np.ndarray  #: constraint code of branch 1 at Ē
+    constraint2: np.ndarray  #: constraint code of branch 2 at Ē
+
+
+def find_jump_cells(h: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cells of the energy grid in which the best branch swaps.
+
+    Parameters
+    ----------
+    h : ndarray, shape (n_energy, 2, n_columns)
+        Altitude of branches 0 and 1 along the energy grid. [m]
+    valid : ndarray of bool, same shape
+
+    Returns
+    -------
+    column, cell : ndarray of int
+        The column and the index i of the cell [E_i, E_i+1] of each swap, sorted by
+        column then energy.
+    """
+    h0, h1 = h[:, 0], h[:, 1]
+    v0, v1 = valid[:, 0], valid[:, 1]
+    both = v0[:-1] & v0[1:]
+    stay = np.abs(h0[1:] - h0[:-1])
+    inf = np.inf
+    to_second = np.where(v1[:-1], np.abs(h0[1:] - h1[:-1]), inf)  # new best continues the old second
+    from_best = np.where(v1[1:], np.abs(h1[1:] - h0[:-1]), inf)  # old best continues as the new second
+    swap = both & ((to_second < stay) | (from_best < stay))
+    cell, column = np.nonzero(swap)
+    order = np.lexsort((cell, column))
+    return column[order], cell[order]
+
+
+def _track(pb: Problem, E, m, K, V_guess, half_width, settings):
+    """The best maximum within ``V_guess ± half_width`` at each point (a tracked branch)."""
+    lo_r, hi_r, _ = speed_range(pb, E)
+    lo = np.clip(V_guess - half_width, lo_r, hi_r)
+    hi = np.clip(V_guess + half_width, lo_r, hi_r)
+    return maximise(pb, E, m, K, lo, hi, settings, n_grid=settings["jump_window_points"], window=True)
+
+
+def refine_jumps(pb: Problem, energy: np.ndarray, column: np.ndarray, cell: np.ndarray, mass: np.ndarray,
+                 K: np.ndarray, V: np.ndarray, settings: dict) -> Jumps:
+    """Refine the swaps found by :func:`find_jump_cells` to the energy of equal maxima.
+
+    Parameters
+    ----------
+    pb : Problem
+    energy : ndarray, shape (n_energy,)
+        The energy grid. [m]
+    column, cell : ndarray of int
+        From :func:`find_jump_cells`.
+    mass, K : ndarray, shape (n_columns,)
+        Mass [kg] and K [kg m-3] of each column.
+    V : ndarray, shape (n_energy, 2, n_columns)
+        Branch speeds on the grid. [m s-1]
+    settings : dict
+        Numerical settings (``jump_rtol``, ``jump_window_points`` and those of
+        :func:`~eclimb.pipeline.energy_state.maximise`).
+
+    Returns
+    -------
+    Jumps
+    """
+    n = column.size
+    if n == 0:
+        e = np.zeros(0)
+        ei = np.zeros(0, dtype=np.int8)
+        return Jumps(column, e, e, e, e, e, e, e, e, e, ei, ei, ei)
+    m = mass[column]
+    k = K[column]
+    a = energy[cell].astype(np.float64)
+    b = energy[cell + 1].astype(np.float64)
+    Ea, Eb = a.copy(), b.copy()
+    VA = V[cell, 0, column]  # the best maximum before the cell
+    VB = V[cell + 1, 0, column]  # the best after it
+    # Each branch drifts with E: follow it with the slope of its own neighbouring cell.
+    n_e = energy.size
+    prev = np.maximum(cell - 1, 0)
+    nxt = np.minimum(cell + 2, n_e - 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sA = (VA - V[prev, 0, column]) / (energy[cell] - energy[prev])
+        sB = (V[nxt, 0, column] - VB) / (energy[nxt] - energy[cell + 1])
+    sA = np.where(np.isfinite(sA) & (cell > 0), sA, 0.0)
+    sB = np.where(np.isfinite(sB) & (cell + 2 < n_e), sB, 0.0)
+
+    def guess_A(E):
+        return VA + sA * (E - Ea)
+
+    def guess_B(E):
+        return VB + sB * (E - Eb)
+
+    mid = 0.5 * (a + b)
+    half = 0.45 * np.abs(guess_B(mid) - guess_A(mid))
+
+    def gap(E):
+        JA = _track(pb, E, m, k, guess_A(E), half, settings).J[:, 0]
+        JB = _track(pb, E, m, k, guess_B(E), half, settings).J[:, 0]
+        with np.errstate(invalid="ignore"):
+            return JA - JB
+
+    # Bisection: the maxima are equal (or A ceases to exist) between a and b.
+    tol = settings["jump_rtol"]
+    for _ in range(64):
+        if np.all(b - a <= tol * np.abs(b)):
+            break
+        c = 0.5 * (a + b)
+        g = gap(c)
+        ahead = g > 0.0  # A still the better: the jump is above c
+        a = np.where(ahead, c, a)
+        b = np.where(ahead, b, c)
+    Ebar = 0.5 * (a + b)
+    mxA = _track(pb, Ebar, m, k, guess_A(Ebar), half, settings)
+    mxB = _track(pb, Ebar, m, k, guess_B(Ebar), half, settings)
+    # A maximum that ceases to exist inside the cell (or appears in it) is taken on its
+    # own side of the final bracket, at most jump_rtol away from Ē.
+    EA = np.where(np.isnan(mxA.V[:, 0]), a, Ebar)
+    EB = np.where(np.isnan(mxB.V[:, 0]), b, Ebar)
+    if np.any(EA != Ebar):
+        mxA = _track(pb, EA, m, k, guess_A(EA), half, settings)
+    if np.any(EB != Ebar):
+        mxB = _track(pb, EB, m, k, guess_B(EB), half, settings)
+    # Branch slopes dh/dE, one-sided on each branch's own side of the jump.
+    dE = settings["jump_slope_fraction"] * (energy[cell + 1] - energy[cell])
+    VA_bar = np.where(np.isnan(mxA.V[:, 0]), guess_A(EA), mxA.V[:, 0])
+    VB_bar = np.where(np.isnan(mxB.V[:, 0]), guess_B(EB), mxB.V[:, 0])
+    mxA_prev = _track(pb, EA - dE, m, k, VA_bar - sA * dE, half, settings)
+    mxB_next = _track(pb, EB + dE, m, k, VB_bar + sB * dE, half, settings)
+    vA = branch_values(pb, EA, m, k, mxA, settings)
+    vB = branch_values(pb, EB, m, k, mxB, settings)
+    hA_prev = branch_values(pb, EA - dE, m, k, mxA_prev, settings)["h"][:, 0]
+    hB_next = branch_values(pb, EB + dE, m, k, mxB_next, settings)["h"][:, 0]
+    h1, h2 = vA["h"][:, 0], vB["h"][:, 0]
+    V1, V2 = mxA.V[:, 0], mxB.V[:, 0]
+    s1 = np.clip((h1 - hA_prev) / dE * vA["P"][:, 0] / V1, -1.0, 1.0)
+    s2 = np.clip((hB_next - h2) / dE * vB["P"][:, 0] / V2, -1.0, 1.0)
+    kind = np.where(h1 > h2, 1, 2).astype(np.int8)
+    return Jumps(column, Ebar, V1, V2, h1, h2, np.arcsin(s1), np.arcsin(s2), mxA.J[:, 0], mxB.J[:, 0], kind,
+                 vA["constraint"][:, 0], vB["constraint"][:, 0])
+

@@ -1,0 +1,85 @@
+"""Jumps of the energy-state path: both shipped vehicles dive through the transonic region."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import eclimb
+from eclimb.pipeline.energy_state import DEFAULT_SETTINGS, make_problem
+from eclimb.pipeline.jumps import find_jump_cells, refine_jumps
+from eclimb.runtime.constants import EARTH_ROTATION_RATE
+
+CASES = {
+    # vehicle, objective, flat Earth, Ω_γ, energy grid around the transonic region
+    "f4": ("time", True, 0.0, np.linspace(8000.0, 20000.0, 25)),
+    "ssto": ("fuel", False, EARTH_ROTATION_RATE, np.linspace(8000.0, 20000.0, 25)),
+}
+
+
+def _jumps(name, atmosphere, mass=None):
+    objective, flat, om, energy = CASES[name]
+    v = eclimb.load_vehicle(name)
+    m = v.default_mass if mass is None else mass
+    es = eclimb.energy_state(v, energy, m, objective=objective, flat_earth=flat, omega_gamma=om,
+                             atmosphere=atmosphere)
+    h = es.h.values.T[:, :, None]
+    valid = es.valid.values.T[:, :, None]
+    col, cell = find_jump_cells(h, valid)
+    pb = make_problem(v, objective=objective, flat_earth=flat, omega_gamma=om, atmosphere=atmosphere)
+    jumps = refine_jumps(pb, energy, col, cell, np.array([m]), np.array([0.0]), es.V.values.T[:, :, None],
+                         DEFAULT_SETTINGS)
+    return v, jumps
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_transonic_dive_exists_and_its_maxima_are_equal(name, atmosphere):
+    objective, flat, om, energy = CASES[name]
+    v, j = _jumps(name, atmosphere)
+    assert j.E.size == 1, f"{name}: expected exactly one jump in the transonic region, got {j.E.size}"
+    Ebar = float(j.E[0])
+    assert int(j.kind[0]) == 1  # dive
+    assert j.h1[0] > j.h2[0] + 2000.0
+    # transonic: from below Mach 1 to above it
+    atm = atmosphere(np.array([j.h1[0], j.h2[0]]))
+    mach = np.array([j.V1[0], j.V2[0]]) / atm.speed_of_sound
+    assert mach[0] < 1.0 < mach[1]
+    # the two maxima are equal at E bar
+    assert abs(j.J1[0] - j.J2[0]) <= 1e-5 * abs(j.J1[0])
+    # and E bar is where the best branch switches, to 1e-6 relative
+    es = eclimb.energy_state(v, np.array([Ebar * (1 - 1e-6), Ebar * (1 + 1e-6)]), v.default_mass,
+                             objective=objective, flat_earth=flat, omega_gamma=om, atmosphere=atmosphere)
+    V_best = es.V.sel(branch=0).values
+    assert V_best[0] == pytest.approx(j.V1[0], rel=2e-3)
+    assert V_best[1] == pytest.approx(j.V2[0], rel=2e-3)
+    # the branch path angles are those of a climb on both sides
+    assert 0.0 < j.gamma1[0] < np.radians(60.0) and 0.0 < j.gamma2[0] < np.radians(60.0)
+    print(f"{name}: E bar = {Ebar:.1f} m, {j.h1[0]:.0f} m at M {mach[0]:.3f} -> {j.h2[0]:.0f} m at M {mach[1]:.3f}, "
+          f"gamma {np.degrees(j.gamma1[0]):.2f} / {np.degrees(j.gamma2[0]):.2f} deg")
+
+
+def test_ssto_dive_matches_the_vehicle_data_check(atmosphere):
+    """The vehicle README's energy-state check at 190 t: Ē ≈ 12.4 km, from 8.1 km at
+    M 0.94 to 4.5 km at M 1.22 (our own implementation of the same model)."""
+    _, j = _jumps("ssto", atmosphere)
+    assert j.E[0] == pytest.approx(12.4e3, abs=0.3e3)
+    assert j.h1[0] == pytest.approx(8.1e3, abs=0.3e3)
+    assert j.h2[0] == pytest.approx(4.5e3, abs=0.3e3)
+
+
+def test_swap_detection_on_a_synthetic_column():
+    """Branch 0 continues smoothly except where it swaps with branch 1 (the old best
+    continues as the new second), and where the old second becomes the best."""
+    h0 = np.array([1000.0, 2000.0, 3000.0, 500.0, 700.0, 900.0, 7900.0])
+    h1 = np.array([np.nan, 6000.0, 5500.0, 3100.0, 8000.0, 8000.0, np.nan])
+    h = np.stack([h0, h1], axis=1)[:, :, None]
+    valid = np.isfinite(h)
+    col, cell = find_jump_cells(h, valid)
+    assert list(cell) == [2, 5] and list(col) == [0, 0]
+
+
+def test_no_jump_cells_in_a_smooth_column():
+    h0 = np.linspace(0.0, 10000.0, 20)
+    h = np.stack([h0, np.full(20, np.nan)], axis=1)[:, :, None]
+    col, cell = find_jump_cells(h, np.isfinite(h))
+    assert col.size == 0 and cell.size == 0
