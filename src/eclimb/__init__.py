@@ -13,6 +13,7 @@ from eclimb.runtime.earth import (
     speed_from_energy,
 )
 from eclimb.runtime.eom import STATE_NAMES, eom_rhs, forces
+from eclimb.runtime.table import TableError, lookup, open_table
 from eclimb.runtime.vehicle import Vehicle, load_vehicle, shipped_vehicles
 from eclimb.runtime.vehicle_file import VehicleFileError
 
@@ -21,13 +22,37 @@ __version__ = "0.1.0"
 #: The vehicle the main job and the examples use when none is named.
 DEFAULT_VEHICLE = "ssto"
 
+#: Names served lazily from eclimb.pipeline (which imports dask) by __getattr__.
+_PIPELINE = {
+    "energy_state": "eclimb.pipeline.energy_state",
+    "vertex_values": "eclimb.pipeline.energy_state",
+    "build_table": "eclimb.pipeline.build",
+    "write_table": "eclimb.pipeline.build",
+}
+
+
+def __getattr__(name: str):
+    if name in _PIPELINE:
+        import importlib
+
+        return getattr(importlib.import_module(_PIPELINE[name]), name)
+    raise AttributeError(f"module 'eclimb' has no attribute {name!r}")
+
+
 __all__ = [
     "DEFAULT_VEHICLE",
     "STATE_NAMES",
     "Atmosphere",
     "AtmosphereState",
+    "TableError",
     "Vehicle",
     "VehicleFileError",
+    "build_table",
+    "energy_state",
+    "lookup",
+    "open_table",
+    "vertex_values",
+    "write_table",
     "altitude_from_energy",
     "coriolis_omega_gamma",
     "energy_height",

@@ -105,6 +105,62 @@ def cmd_vehicle_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_build(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from eclimb.pipeline.build import build_table, write_table
+
+    out = Path(args.out) if args.out else Path(f"{Path(args.vehicle).stem}.nc")
+    if not (out.parent if str(out.parent) else Path(".")).is_dir():
+        raise ValueError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
+    ds = build_table(args.vehicle, objective=args.objective, energy=args.energy, mass=args.mass, K=args.K,
+                     flat_earth=True if args.flat_earth else None, latitude=args.latitude, azimuth=args.azimuth,
+                     quick=args.quick, scheduler=args.scheduler, local_scheduler=args.local_scheduler,
+                     progress=False if args.quiet else None)
+    ds.attrs["history"] += f"; command: eclimb {' '.join(args.argv)}"
+    write_table(ds, out)
+    if not args.quiet:
+        print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB): {ds.sizes['energy']} energies x "
+              f"{ds.sizes['mass']} masses x {ds.sizes['K']} K, {int(ds.jump_count.max())} jumps at most per column")
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    import json
+
+    from eclimb.runtime.table import open_table
+
+    ds = open_table(args.table)
+    cfg = json.loads(ds.attrs["build_config"])
+    e, m, k = ds["energy"].values, ds["mass"].values, ds["K"].values
+    earth = cfg["earth"]
+    where = ("flat Earth" if earth["model"] == "flat" else
+             f"spherical rotating Earth, launch latitude {earth['latitude_deg']:g} deg, azimuth {earth['azimuth_deg']:g} deg"
+             f" (Omega_gamma {earth['omega_gamma']:.6g} rad/s)")
+    lines = [
+        f"table       {ds.attrs['path']}",
+        f"vehicle     {ds.attrs['vehicle']} (sha256 {ds.attrs['vehicle_sha256'][:16]}...)",
+        f"objective   {ds.attrs['objective']}",
+        f"earth       {where}",
+        f"built       {ds.attrs.get('history', '')}",
+        f"energy      {e[0]:.6g} .. {e[-1]:.6g} m, {e.size} points ({cfg['energy']})",
+        f"mass        {m[0]:.6g} .. {m[-1]:.6g} kg, {m.size} points ({cfg['mass']})",
+        f"K           {k[0]:.6g} .. {k[-1]:.6g} kg/m^3, {k.size} points ({cfg['K']})",
+        f"valid       {100 * float(ds.valid.sel(branch=0).mean()):.1f} % of (energy, mass, K) have a feasible optimum",
+        "jumps at K = {:g} (E bar, h1 -> h2, kind):".format(k[0]),
+    ]
+    kinds = {1: "dive", 2: "climb"}
+    for j, mass in enumerate(m):
+        n = int(ds.jump_count.values[j, 0])
+        items = [f"{ds.jump_E.values[i, j, 0] / 1e3:.4g} km: {ds.jump_h1.values[i, j, 0] / 1e3:.3g} -> "
+                 f"{ds.jump_h2.values[i, j, 0] / 1e3:.3g} km {kinds.get(int(ds.jump_kind.values[i, j, 0]), '?')}"
+                 for i in range(n)]
+        lines.append(f"  {mass:>10.6g} kg  " + ("; ".join(items) if items else "none"))
+    lines.append(f"settings    {json.dumps(cfg['settings'], sort_keys=True)}")
+    print("\n".join(lines))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="eclimb", description="Energy-state ascent guidance tables and flights.")
     parser.add_argument("--version", action="version", version=f"eclimb {__version__}")
@@ -119,6 +175,25 @@ def build_parser() -> argparse.ArgumentParser:
     show = vsub.add_parser("show", help="masses, propulsion modes, envelope limits and table ranges of a vehicle")
     show.add_argument("vehicle", metavar="NAME_OR_PATH", help="a shipped vehicle's name or a vehicle file")
     show.set_defaults(func=cmd_vehicle_show)
+    p = sub.add_parser("build", help="build the energy-state table of a vehicle (dask)")
+    p.add_argument("vehicle", metavar="VEHICLE", help="a shipped vehicle's name or a vehicle file")
+    p.add_argument("--objective", choices=("fuel", "time"), help="default per vehicle (f4: time, ssto: fuel)")
+    p.add_argument("--energy", metavar="START:STOP:N", help="energy grid [m] (START:STOP:N[:log] or a list)")
+    p.add_argument("--mass", metavar="START:STOP:N", help="mass grid [kg]")
+    p.add_argument("--K", metavar="START:STOP:N", help="fuel-volume weight grid [kg/m^3]")
+    p.add_argument("--out", metavar="PATH", help="output netCDF file (default VEHICLE.nc here)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on this dask.distributed scheduler")
+    p.add_argument("--local-scheduler", choices=("processes", "threads", "synchronous"), default="processes",
+                   help="local dask scheduler when no --scheduler is given (default processes)")
+    p.add_argument("--quick", action="store_true", help="a coarse grid for tests and demos")
+    p.add_argument("--flat-earth", action="store_true", help="flat Earth (R -> infinity, g = g_s)")
+    p.add_argument("--latitude", type=float, metavar="DEG", help="launch latitude of the rotating Earth (default 0)")
+    p.add_argument("--azimuth", type=float, metavar="DEG", help="launch azimuth from north (default 90, east)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    p.set_defaults(func=cmd_build)
+    p = sub.add_parser("info", help="what a table holds and how it was built")
+    p.add_argument("table", metavar="TABLE", help="a table file, or a shipped vehicle's name")
+    p.set_defaults(func=cmd_info)
     return parser
 
 
@@ -126,6 +201,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``eclimb`` console script; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     try:
         return args.func(args)
     except (ValueError, OSError) as exc:

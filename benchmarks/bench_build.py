@@ -1,0 +1,94 @@
+"""Wall time of a table build, per vehicle, on each dask scheduler eclimb supports.
+
+Prints, for each vehicle, the time of its default build (``eclimb.build_table`` with
+the vehicle's own grids, or the coarse ``--quick`` grids) on dask's local process pool,
+on its thread pool and on a two-worker ``distributed.LocalCluster`` (one thread per
+worker process, passed as ``scheduler=client``); the number of grid points (energy x
+mass x K) and the time per grid point; and whether the cluster's table equals the
+local process pool's (every data variable and coordinate, NaN equal to NaN; the
+``history`` attribute, which holds the build time, is left out). This is the
+measurement behind the choice of the process pool as the default local scheduler.
+
+Each build is timed once (the best of ``--repeat`` runs if given); the cluster's
+start-up is timed separately and is not part of its build time. A full build of the
+ssto takes many minutes on two cores.
+
+    python benchmarks/bench_build.py [--vehicles f4 ssto] [--quick] [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import xarray as xr
+
+import eclimb
+
+
+def _timed_build(name, repeat, **kwargs):
+    best, ds = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        ds = eclimb.build_table(name, progress=False, **kwargs)
+        best = min(best, time.perf_counter() - t0)
+    return best, ds
+
+
+def _same_table(a: xr.Dataset, b: xr.Dataset) -> tuple[bool, str]:
+    """Whether two tables hold the same data (attributes other than the data ignored)."""
+    a = a.copy()
+    b = b.copy()
+    a.attrs.pop("history", None)
+    b.attrs.pop("history", None)
+    try:
+        xr.testing.assert_equal(a, b)
+    except AssertionError as exc:
+        first = str(exc).strip().splitlines()
+        return False, first[0] if first else "differ"
+    return True, ""
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--vehicles", nargs="+", default=eclimb.shipped_vehicles(), metavar="NAME",
+                        help="vehicles to build (default: every shipped vehicle)")
+    parser.add_argument("--quick", action="store_true", help="the coarse --quick grids instead of the defaults")
+    parser.add_argument("--repeat", type=int, default=1, help="builds per scheduler; the best is reported")
+    args = parser.parse_args(argv)
+
+    from distributed import Client, LocalCluster
+
+    t0 = time.perf_counter()
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    client = Client(cluster)
+    print(f"LocalCluster (2 workers x 1 thread, processes) started in {time.perf_counter() - t0:.1f} s")
+    try:
+        header = (f"{'vehicle':<9} {'grid (E x m x K)':>18} {'points':>7} {'scheduler':<14} "
+                  f"{'build':>9} {'per point':>11}")
+        print(header)
+        for name in args.vehicles:
+            runs = {}
+            for label, kwargs in (("processes", {"local_scheduler": "processes"}),
+                                  ("threads", {"local_scheduler": "threads"}),
+                                  ("LocalCluster", {"scheduler": client})):
+                runs[label] = _timed_build(name, args.repeat, quick=args.quick, **kwargs)
+                seconds, ds = runs[label]
+                n_e, n_m, n_k = ds.sizes["energy"], ds.sizes["mass"], ds.sizes["K"]
+                points = n_e * n_m * n_k
+                print(f"{name:<9} {f'{n_e} x {n_m} x {n_k}':>18} {points:>7} {label:<14} "
+                      f"{seconds:>7.2f} s {seconds / points * 1e3:>8.2f} ms", flush=True)
+            same, why = _same_table(runs["processes"][1], runs["LocalCluster"][1])
+            print(f"{name:<9} LocalCluster table equals the local (processes) table: "
+                  f"{'yes' if same else 'NO (' + why + ')'}")
+            same, why = _same_table(runs["processes"][1], runs["threads"][1])
+            print(f"{name:<9} threads table equals the local (processes) table: "
+                  f"{'yes' if same else 'NO (' + why + ')'}")
+    finally:
+        client.close()
+        cluster.close()
+
+
+if __name__ == "__main__":
+    main()

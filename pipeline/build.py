@@ -1,0 +1,344 @@
+"""The table build: the energy-state optimum over (energy, mass, K) and its jumps, on dask.
+
+One task computes one (mass, K) column over the whole energy grid and finds and
+refines the jumps of that column (a few seconds of work each: sensible tasks, and
+jump detection needs the whole column). Tasks run on dask's local process pool by
+default (measured faster than threads here: the kernels are many small numpy
+operations and hold the GIL much of the time; ``benchmarks/bench_build.py``), or on a
+dask.distributed cluster given by address or Client. The same graph runs either way
+and gives bit-identical tables.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from eclimb.runtime.atmosphere import Atmosphere
+from eclimb.runtime.earth import coriolis_omega_gamma
+from eclimb.runtime.table import TABLE_FORMAT, table_encoding
+from eclimb.runtime.vehicle import Vehicle, load_vehicle
+
+from .energy_state import (
+    BRANCH_VARIABLES,
+    DEFAULT_SETTINGS,
+    Problem,
+    check_inputs,
+    branch_values,
+    make_problem,
+    maximise,
+    speed_range,
+    variable_attrs,
+)
+from .grids import GENERIC_DEFAULTS, VEHICLE_DEFAULTS, grid_from_spec
+from .jumps import JUMP_KINDS, find_jump_cells, refine_jumps
+from .progress import ProgressBar
+
+__all__ = ["build_table", "write_table", "reachable_energy", "default_build"]
+
+JUMP_VARIABLES = {
+    "jump_E": ("m", "energy of the jump, where the two maxima are equal (E bar)"),
+    "jump_V1": ("m s-1", "speed of the branch flown before the jump"),
+    "jump_V2": ("m s-1", "speed of the branch flown after the jump"),
+    "jump_h1": ("m", "altitude of the branch flown before the jump"),
+    "jump_h2": ("m", "altitude of the branch flown after the jump"),
+    "jump_gamma1": ("rad", "flight-path angle of the branch before the jump, sin(gamma) = (dh/dE) P / V"),
+    "jump_gamma2": ("rad", "flight-path angle of the branch after the jump"),
+    "jump_P_over_Phi1": ("m kg-1", "objective of the branch before the jump at E bar (P/Phi, or P for time)"),
+    "jump_P_over_Phi2": ("m kg-1", "objective of the branch after the jump at E bar"),
+}
+
+
+def default_build(vehicle: Vehicle) -> dict:
+    """The default build options of a vehicle (:data:`~eclimb.pipeline.grids.VEHICLE_DEFAULTS`)."""
+    return VEHICLE_DEFAULTS.get(vehicle.name, GENERIC_DEFAULTS)
+
+
+def reachable_energy(pb: Problem, mass: float, K: float = 0.0, top: float = 1.0e7) -> float:
+    """Largest energy at which any speed is feasible at ``mass`` (a geometric scan). [m]"""
+    E = np.geomspace(100.0, top, 161)
+    v_lo, v_hi, _ = speed_range(pb, E)
+    mx = maximise(pb, E, np.full(E.shape, mass), np.full(E.shape, K), v_lo, v_hi, DEFAULT_SETTINGS, n_grid=81)
+    ok = np.flatnonzero(mx.vertex[:, 0] >= 0)
+    if ok.size == 0:
+        return 0.0
+    last = ok[-1]
+    return float(E[min(last + 1, E.size - 1)])
+
+
+def _grid_block(pb: Problem, energy: np.ndarray, mass: float, Ks: np.ndarray, settings: dict) -> dict:
+    """Branch values on a block of energies at one mass, for every K: arrays (n_e, nK, 2)."""
+    n, nK = energy.size, Ks.size
+    m = np.full(n, mass)
+    v_lo, v_hi, _ = speed_range(pb, energy)
+    mx = maximise(pb, energy, m, np.broadcast_to(Ks, (n, nK)), v_lo, v_hi, settings)
+    rows = np.repeat(energy, nK), np.repeat(m, nK), np.tile(Ks, n)
+    vals = branch_values(pb, *rows, mx, settings)
+    return {name: v.reshape(n, nK, 2) for name, v in vals.items()}
+
+
+def _mass_column(pb: Problem, energy: np.ndarray, mass: float, Ks: np.ndarray, settings: dict, *blocks):
+    """Join one mass's energy blocks, then find and refine the jumps of each K column."""
+    vals = {name: np.concatenate([b[name] for b in blocks], axis=0) for name in blocks[0]}
+    valid = vals["valid"].transpose(0, 2, 1)  # (n_e, 2, nK)
+    h = np.where(valid, vals["h"].transpose(0, 2, 1), np.nan)
+    col, cell = find_jump_cells(h, valid)
+    jumps = refine_jumps(pb, energy, col, cell, np.full(Ks.size, mass), Ks, vals["V"].transpose(0, 2, 1), settings)
+    return vals, jumps
+
+
+def _earth(flat_earth, latitude, azimuth, defaults) -> dict:
+    if flat_earth is None:
+        flat_earth = defaults["earth"] == "flat" and latitude is None and azimuth is None
+    if flat_earth:
+        if latitude is not None or azimuth is not None:
+            raise ValueError("--flat-earth cannot be combined with --latitude/--azimuth (a flat Earth does not rotate)")
+        return {"model": "flat", "latitude_deg": None, "azimuth_deg": None, "omega_gamma": 0.0}
+    lat0, az0 = (0.0, 90.0) if defaults["earth"] == "flat" else defaults["earth"]
+    lat = lat0 if latitude is None else float(latitude)
+    az = az0 if azimuth is None else float(azimuth)
+    if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
+        raise ValueError(f"latitude={latitude!r} deg: expected a number from -90 to 90")
+    if not math.isfinite(az):
+        raise ValueError(f"azimuth={azimuth!r} deg: expected a finite number (degrees from north towards east)")
+    omega = float(coriolis_omega_gamma(math.radians(lat), math.radians(az)))
+    return {"model": "spherical", "latitude_deg": lat, "azimuth_deg": az, "omega_gamma": omega}
+
+
+def _client(scheduler):
+    """A distributed Client for ``scheduler`` (an address or a Client), or None."""
+    if scheduler is None:
+        return None
+    from distributed import Client
+
+    if isinstance(scheduler, Client):
+        return scheduler
+    if not isinstance(scheduler, str):
+        raise ValueError(f"scheduler={scheduler!r}: expected an address such as tcp://host:8786 or a distributed.Client")
+    try:
+        return Client(scheduler, timeout="5s")
+    except (OSError, TimeoutError) as exc:
+        raise ValueError(f"scheduler {scheduler!r} is unreachable: {exc}") from None
+
+
+def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=None, mass=None, K=None,
+                flat_earth: bool | None = None, latitude: float | None = None, azimuth: float | None = None,
+                quick: bool = False, scheduler=None, local_scheduler: str = "processes",
+                progress: bool | None = None, settings: dict | None = None) -> xr.Dataset:
+    """Build the energy-state table of a vehicle (the pipeline's product).
+
+    Parameters
+    ----------
+    vehicle : Vehicle or str
+        A vehicle, a shipped vehicle's name or a vehicle file.
+    objective : {"fuel", "time"}, optional
+        Default per vehicle (:data:`~eclimb.pipeline.grids.VEHICLE_DEFAULTS`).
+    energy, mass, K : str or array_like, optional
+        Grids (:func:`~eclimb.pipeline.grids.parse_grid` specs or arrays): energy [m],
+        mass [kg], fuel-volume weight [kg m-3]. Defaults per vehicle.
+    flat_earth : bool, optional
+        Flat Earth (R → ∞, g = g_s); default per vehicle.
+    latitude, azimuth : float, optional
+        Launch latitude and heading azimuth [deg] of the spherical, rotating Earth
+        (Ω_γ = ω_E cos φ sin A). Default 0 and 90 (eastward from the equator).
+    quick : bool
+        A coarse grid for tests and demos (explicit grids still win).
+    scheduler : str or distributed.Client, optional
+        Run on this dask.distributed cluster instead of the local pool.
+    local_scheduler : {"processes", "threads", "synchronous"}
+        The local dask scheduler.
+    progress : bool, optional
+        Show a progress bar (default: when stderr is a terminal).
+    settings : dict, optional
+        Numerical settings (:data:`~eclimb.pipeline.energy_state.DEFAULT_SETTINGS`).
+
+    Returns
+    -------
+    xarray.Dataset
+        Branch variables over (branch, energy, mass, K), the jump table over
+        (jump, mass, K), CF attributes, and the build configuration as JSON.
+
+    Raises
+    ------
+    ValueError
+        For bad options or grids (named in the message), or an unreachable scheduler.
+    """
+    import dask
+
+    v = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
+    defaults = default_build(v)
+    grid_defaults = defaults["quick"] if quick else defaults
+    objective = defaults["objective"] if objective is None else objective
+    s = dict(DEFAULT_SETTINGS)
+    if settings:
+        unknown = sorted(set(settings) - set(DEFAULT_SETTINGS))
+        if unknown:
+            raise ValueError(f"settings: unknown keys {unknown}; expected some of {sorted(DEFAULT_SETTINGS)}")
+        s.update(settings)
+    earth = _earth(flat_earth, latitude, azimuth, defaults)
+    atm = Atmosphere.us76()
+    pb = make_problem(v, objective=objective, omega_gamma=earth["omega_gamma"], flat_earth=earth["model"] == "flat",
+                      atmosphere=atm)
+    m_spec = mass if mass is not None else grid_defaults["mass"]
+    if m_spec is None:
+        lo, hi = v.mass_range
+        m_spec = f"{lo!r}:{hi!r}:5" if hi > lo else repr(lo)
+    masses, m_text = grid_from_spec(m_spec, "mass")
+    Ks, K_text = grid_from_spec(K if K is not None else grid_defaults["K"], "K")
+    e_spec = energy if energy is not None else grid_defaults["energy"]
+    check_inputs(v, np.array([1.0]), masses, Ks)
+    if e_spec is None:
+        top = reachable_energy(pb, float(masses[0]))
+        if top <= 0:
+            raise ValueError(f"vehicle {v.name!r} has no feasible speed at any energy at {masses[0]:g} kg")
+        e_spec = f"{min(500.0, top / 4)!r}:{top / 1.06!r}:200:log"
+    energies, e_text = grid_from_spec(e_spec, "energy")
+    if energies[0] <= 0:
+        raise ValueError(f"--energy {e_text!r}: energies must be > 0 m")
+    top = reachable_energy(pb, float(masses[0]), float(Ks[0]), top=max(1.0e7, 2 * energies[-1]))
+    if energies[-1] > top:
+        raise ValueError(f"--energy {e_text!r}: the grid reaches {energies[-1]:.6g} m, beyond what vehicle "
+                         f"{v.name!r} can reach (no feasible speed above about {top:.4g} m at {masses[0]:g} kg)")
+    client = _client(scheduler)
+    pb_d = dask.delayed(pb, pure=True, traverse=False)
+    e_d = dask.delayed(energies, pure=True, traverse=False)
+    s_d = dask.delayed(s, pure=True, traverse=False)
+    K_d = dask.delayed(Ks, pure=True, traverse=False)
+    # Chunks: a block of energies at one mass, all K (the speed grid is shared by the K);
+    # then one task per mass joins its blocks and refines that mass's jumps.
+    block = int(s["energy_block"])
+    starts = range(0, energies.size, block)
+    tasks = []
+    for j in range(masses.size):
+        blocks = [dask.delayed(_grid_block, pure=True)(pb_d, energies[i:i + block], float(masses[j]), K_d, s_d)
+                  for i in starts]
+        tasks.append(dask.delayed(_mass_column, pure=True)(pb_d, e_d, float(masses[j]), K_d, s_d, *blocks))
+    show = sys.stderr.isatty() if progress is None else bool(progress)
+    bar = ProgressBar(len(tasks) * (len(starts) + 1), "tasks", enabled=show)
+    if client is None:
+        if local_scheduler not in ("processes", "threads", "synchronous"):
+            raise ValueError(f"local_scheduler={local_scheduler!r}: expected 'processes', 'threads' or 'synchronous'")
+        # fork where the platform has it: spawned workers would re-import the caller's
+        # __main__, which breaks scripts without an `if __name__ == "__main__"` guard
+        import multiprocessing
+
+        context = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        with dask.config.set({"multiprocessing.context": context}), \
+                bar.dask_callback(("_grid_block", "_mass_column")):
+            results = dask.compute(*tasks, scheduler=local_scheduler)
+    else:
+        from distributed import as_completed
+
+        futures = client.compute(tasks)
+        for _ in as_completed(futures):
+            bar.update(len(starts) + 1)
+        results = client.gather(futures)
+        if isinstance(scheduler, str):  # our own connection; a Client passed in stays open
+            client.close()
+    bar.close()
+    config = {"vehicle": v.name, "vehicle_source": v.source, "objective": objective, "energy": e_text,
+              "mass": m_text, "K": K_text, "quick": bool(quick), "earth": earth, "settings": s,
+              "atmosphere": "US 1976 (ussa1976), 25 m grid to 150 km"}
+    return _assemble(v, objective, earth, energies, masses, Ks, results, config)
+
+
+def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.Dataset:
+    shape = (2, energies.size, masses.size, Ks.size)
+    data = {name: np.full(shape, np.nan) for name in BRANCH_VARIABLES}
+    data["constraint"] = np.zeros(shape, dtype=np.int8)
+    data["valid"] = np.zeros(shape, dtype=bool)
+    n_jump = max([int(np.max(np.bincount(r[1].column, minlength=1))) for r in results] + [0])
+    jshape = (max(n_jump, 0), masses.size, Ks.size)
+    jdata = {name: np.full(jshape, np.nan) for name in JUMP_VARIABLES}
+    jkind = np.zeros(jshape, dtype=np.int8)
+    jcount = np.zeros((masses.size, Ks.size), dtype=np.int32)
+    names = {"jump_E": "E", "jump_V1": "V1", "jump_V2": "V2", "jump_h1": "h1", "jump_h2": "h2",
+             "jump_gamma1": "gamma1", "jump_gamma2": "gamma2", "jump_P_over_Phi1": "J1", "jump_P_over_Phi2": "J2"}
+    for j, (vals, jumps) in enumerate(results):
+        for name in data:
+            data[name][:, :, j, :] = vals[name].transpose(2, 0, 1)
+        for k in range(Ks.size):
+            sel = np.flatnonzero(jumps.column == k)
+            sel = sel[np.argsort(jumps.E[sel], kind="stable")]
+            c = sel.size
+            jcount[j, k] = c
+            for name, field in names.items():
+                jdata[name][:c, j, k] = getattr(jumps, field)[sel]
+            jkind[:c, j, k] = jumps.kind[sel]
+    dims = ("branch", "energy", "mass", "K")
+    jdims = ("jump", "mass", "K")
+    out = {}
+    for name, (units, long_name) in BRANCH_VARIABLES.items():
+        arr = data[name].astype(np.int8) if name == "valid" else data[name]
+        out[name] = (dims, arr, variable_attrs(name, units, long_name))
+    for name, (units, long_name) in JUMP_VARIABLES.items():
+        out[name] = (jdims, jdata[name], {"units": units, "long_name": long_name})
+    out["jump_kind"] = (jdims, jkind, {"long_name": "kind of jump (0: no jump in this slot)",
+                                       "flag_values": np.arange(len(JUMP_KINDS), dtype=np.int8),
+                                       "flag_meanings": " ".join(JUMP_KINDS)})
+    out["jump_count"] = (("mass", "K"), jcount, {"long_name": "number of jumps at this mass and K"})
+    coords = {
+        "branch": ("branch", np.array([0, 1], dtype=np.int8),
+                   {"long_name": "maximum of the objective over V: 0 global, 1 second-best separated"}),
+        "energy": ("energy", energies, {"units": "m", "long_name": "energy height E = h R/(R+h) + V^2/(2 g_s)",
+                                        "standard_name": "specific_energy_height"}),
+        "mass": ("mass", masses, {"units": "kg", "long_name": "vehicle mass"}),
+        "K": ("K", Ks, {"units": "kg m-3", "long_name": "fuel-volume weight of the cost (Eq. 3)"}),
+        "jump": ("jump", np.arange(jshape[0], dtype=np.int32), {"long_name": "jumps in order of energy"}),
+    }
+    from eclimb import __version__
+
+    ds = xr.Dataset(out, coords=coords)
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    ds.attrs = {
+        "Conventions": "CF-1.8",
+        "title": f"Energy-state guidance table of {v.name} ({objective} objective)",
+        "history": f"{now}: built by eclimb {__version__} (eclimb.build_table)",
+        "source": f"eclimb {__version__}",
+        "references": "Ardema, Bowles, Terjesen & Whittaker, Approximate Altitude Transitions for High-Speed Aircraft",
+        "table_format": TABLE_FORMAT,
+        "vehicle": v.name,
+        "vehicle_sha256": v.sha256,
+        "objective": objective,
+        "earth_model": earth["model"],
+        "omega_gamma": earth["omega_gamma"],
+        "build_config": json.dumps(config, sort_keys=True),
+    }
+    if earth["model"] == "spherical":
+        ds.attrs["latitude_deg"] = earth["latitude_deg"]
+        ds.attrs["azimuth_deg"] = earth["azimuth_deg"]
+    return ds
+
+
+def write_table(ds: xr.Dataset, path: str | os.PathLike) -> Path:
+    """Write a table to netCDF (netCDF4, compressed) atomically.
+
+    The file is written under a temporary name in the destination folder and renamed
+    into place only when complete, so an interrupted write leaves no file that looks
+    like a table (at most a ``.*.tmp`` file, removed on ordinary errors).
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ValueError(f"--out {str(path)!r}: folder {str(folder)!r} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=table_encoding(ds))
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; a table is not
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path

@@ -1,0 +1,99 @@
+"""Build grids and Earth models: the defaults of each shipped vehicle, and grid specs.
+
+A grid spec on the command line is ``START:STOP:N`` (N points, evenly spaced),
+``START:STOP:N:log`` (geometric spacing) or a comma-separated list of values.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["VEHICLE_DEFAULTS", "GENERIC_DEFAULTS", "parse_grid", "grid_from_spec"]
+
+#: Default build of each shipped vehicle. Energies in m, masses in kg, K in kg m-3.
+#: ``earth``: "flat", or (latitude, azimuth) in degrees for the spherical rotating Earth.
+VEHICLE_DEFAULTS = {
+    # Bryson's F-4 minimum-time-to-climb problem is posed on a flat Earth. Its energy runs
+    # from the Dymos start (about 1.0 km) to beyond the target (20 km at Mach 1, 24.4 km);
+    # the F-4 can reach about 30 km of energy height at Mach 1.8.
+    "f4": {"objective": "time", "earth": "flat",
+           "energy": "500:30000:235", "mass": "13000:28000:7", "K": "0",
+           "quick": {"energy": "500:30000:60", "mass": "13000:28000:3", "K": "0"}},
+    "f4_1969": {"objective": "time", "earth": "flat",
+                "energy": "500:30000:235", "mass": "13000:28000:7", "K": "0",
+                "quick": {"energy": "500:30000:60", "mass": "13000:28000:3", "K": "0"}},
+    # The SSTO: take-off energy about 1.8 km, orbit energy 2 872.8 km (100 km circular,
+    # relative to the rotating Earth), eastward from the equator. Geometric energy spacing
+    # keeps the relative resolution constant from the subsonic climb to orbit.
+    "ssto": {"objective": "fuel", "earth": (0.0, 90.0),
+             "energy": "1000:2900000:321:log", "mass": "63502.9:190000:7", "K": "0:100:11",
+             "quick": {"energy": "1000:2900000:80:log", "mass": "63502.9:190000:3", "K": "0,50"}},
+}
+
+#: Defaults of a vehicle that does not ship with eclimb (energy: up to what it can reach).
+GENERIC_DEFAULTS = {"objective": "fuel", "earth": (0.0, 90.0), "energy": None, "mass": None, "K": "0",
+                    "quick": {"energy": None, "mass": None, "K": "0"}}
+
+
+def parse_grid(spec: str | float | list, name: str) -> np.ndarray:
+    """Turn a grid spec into a 1-D float array.
+
+    Parameters
+    ----------
+    spec : str, float or sequence
+        ``START:STOP:N``, ``START:STOP:N:log``, ``a,b,c``, a number or a sequence.
+    name : str
+        The option's name, for error messages (``energy``, ``mass``, ``K``).
+
+    Raises
+    ------
+    ValueError
+        Naming the option, the spec and what was expected.
+    """
+    expected = f"expected START:STOP:N, START:STOP:N:log or a comma-separated list of numbers"
+    if isinstance(spec, str):
+        text = spec.strip()
+        if ":" in text:
+            parts = text.split(":")
+            log = len(parts) == 4 and parts[3].strip().lower() == "log"
+            if len(parts) not in (3, 4) or (len(parts) == 4 and not log):
+                raise ValueError(f"--{name} {spec!r}: {expected}")
+            try:
+                start, stop = float(parts[0]), float(parts[1])
+                n = int(parts[2])
+            except ValueError:
+                raise ValueError(f"--{name} {spec!r}: {expected}") from None
+            if not (math.isfinite(start) and math.isfinite(stop)):
+                raise ValueError(f"--{name} {spec!r}: START and STOP must be finite")
+            if n < 1:
+                raise ValueError(f"--{name} {spec!r}: N={n} must be at least 1 (the grid is empty)")
+            if n > 1 and stop <= start:
+                raise ValueError(f"--{name} {spec!r}: STOP must be greater than START (the grid is reversed or empty)")
+            if log:
+                if start <= 0:
+                    raise ValueError(f"--{name} {spec!r}: a log grid needs START > 0")
+                return np.geomspace(start, stop, n)
+            return np.linspace(start, stop, n)
+        try:
+            values = [float(x) for x in text.split(",") if x.strip()]
+        except ValueError:
+            raise ValueError(f"--{name} {spec!r}: {expected}") from None
+    else:
+        values = list(np.atleast_1d(np.asarray(spec, dtype=np.float64)).ravel())
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.size == 0:
+        raise ValueError(f"--{name} {spec!r}: the grid is empty")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"--{name} {spec!r}: every value must be finite")
+    if arr.size > 1 and not np.all(np.diff(arr) > 0):
+        raise ValueError(f"--{name} {spec!r}: values must be strictly increasing")
+    return arr
+
+
+def grid_from_spec(spec, name: str) -> tuple[np.ndarray, str]:
+    """The grid and the spec as text (kept in the table's build configuration)."""
+    arr = parse_grid(spec, name)
+    text = spec if isinstance(spec, str) else ",".join(repr(float(x)) for x in arr)
+    return arr, text
