@@ -1,0 +1,72 @@
+"""The shipped tables (tables/) are what the pipeline builds today, for today's vehicles."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import eclimb
+from eclimb.pipeline.build import build_table, default_build
+from eclimb.pipeline.energy_state import BRANCH_VARIABLES, DEFAULT_SETTINGS
+
+SHIPPED = ["f4", "ssto"]
+#: The slice rebuilt per vehicle: one (mass, K) column over the whole energy grid.
+SLICE = {"f4": (3, 0), "ssto": (6, 10)}
+
+
+def _path(name: str) -> Path:
+    return Path(str(resources.files("eclimb.tables").joinpath(f"{name}.nc")))
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_table_is_for_the_shipped_vehicle(name):
+    table = eclimb.open_table(name)
+    vehicle = eclimb.load_vehicle(name)
+    assert table.attrs["vehicle"] == name
+    assert table.attrs["vehicle_sha256"] == vehicle.sha256, (
+        f"tables/{name}.nc was built for another version of the {name} vehicle: rebuild it with "
+        f"`eclimb build {name} --out tables/{name}.nc`")
+    cfg = json.loads(table.attrs["build_config"])
+    defaults = default_build(vehicle)
+    assert cfg["objective"] == defaults["objective"]
+    assert (cfg["energy"], cfg["mass"], cfg["K"]) == (defaults["energy"], defaults["mass"], defaults["K"])
+    assert cfg["settings"] == DEFAULT_SETTINGS, "the shipped table was built with other numerical settings"
+    size = _path(name).stat().st_size
+    print(f"\n{name}: {size / 1e6:.2f} MB, {table.sizes['energy']} x {table.sizes['mass']} x {table.sizes['K']}")
+    assert size < 2e6
+
+
+def test_shipped_earth_models():
+    f4 = eclimb.open_table("f4")
+    assert f4.attrs["earth_model"] == "flat" and f4.attrs["objective"] == "time"
+    ssto = eclimb.open_table("ssto")
+    assert ssto.attrs["earth_model"] == "spherical" and ssto.attrs["objective"] == "fuel"
+    assert ssto.attrs["latitude_deg"] == 0.0 and ssto.attrs["azimuth_deg"] == 90.0
+    assert ssto.attrs["omega_gamma"] == pytest.approx(7.292115e-5, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_a_rebuilt_slice_equals_the_shipped_table(name):
+    table = eclimb.open_table(name)
+    j, k = SLICE[name]
+    mass = float(table.mass.values[j])
+    K = float(table.K.values[k])
+    cfg = json.loads(table.attrs["build_config"])
+    earth = cfg["earth"]
+    kwargs = {"flat_earth": True} if earth["model"] == "flat" else {
+        "latitude": earth["latitude_deg"], "azimuth": earth["azimuth_deg"]}
+    rebuilt = build_table(name, objective=table.attrs["objective"], energy=table.energy.values, mass=[mass], K=[K],
+                          local_scheduler="synchronous", progress=False, **kwargs)
+    shipped = table.isel(mass=[j], K=[k])
+    for var in BRANCH_VARIABLES:
+        np.testing.assert_allclose(rebuilt[var].values.astype(float), shipped[var].values.astype(float),
+                                   rtol=1e-10, atol=1e-9, equal_nan=True, err_msg=var)
+    n = int(shipped.jump_count.values[0, 0])
+    assert int(rebuilt.jump_count.values[0, 0]) == n
+    for var in ("jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2", "jump_gamma1", "jump_gamma2", "jump_kind"):
+        np.testing.assert_allclose(rebuilt[var].values[:n, 0, 0].astype(float),
+                                   shipped[var].values[:n, 0, 0].astype(float), rtol=1e-10, atol=1e-9, err_msg=var)
