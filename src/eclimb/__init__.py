@@ -14,6 +14,7 @@ from eclimb.runtime.earth import (
 )
 from eclimb.runtime.eom import STATE_NAMES, eom_rhs, forces
 from eclimb.runtime.table import TableError, lookup, open_table
+from eclimb.runtime.transition import TransitionSpeed, crossing_angle, transition_speed
 from eclimb.runtime.vehicle import Vehicle, load_vehicle, shipped_vehicles
 from eclimb.runtime.vehicle_file import VehicleFileError
 
@@ -45,9 +46,11 @@ __all__ = [
     "Atmosphere",
     "AtmosphereState",
     "TableError",
+    "TransitionSpeed",
     "Vehicle",
     "VehicleFileError",
     "build_table",
+    "crossing_angle",
     "energy_state",
     "lookup",
     "open_table",
@@ -62,4 +65,5 @@ __all__ = [
     "load_vehicle",
     "shipped_vehicles",
     "speed_from_energy",
+    "transition_speed",
 ]
