@@ -62,11 +62,22 @@ def test_a_rebuilt_slice_equals_the_shipped_table(name):
     rebuilt = build_table(name, objective=table.attrs["objective"], energy=table.energy.values, mass=[mass], K=[K],
                           local_scheduler="synchronous", progress=False, **kwargs)
     shipped = table.isel(mass=[j], K=[k])
+    # On this machine the rebuild is bit-identical. Elsewhere numpy's vectorised exp/sin
+    # may differ in the last bit, which can flip a golden-section or bisection step at
+    # its final tolerance: 1e-6 relative is far inside any change of the physics and
+    # far outside that noise. Labels (vertex, constraint, validity) must match exactly.
     for var in BRANCH_VARIABLES:
-        np.testing.assert_allclose(rebuilt[var].values.astype(float), shipped[var].values.astype(float),
-                                   rtol=1e-10, atol=1e-9, equal_nan=True, err_msg=var)
+        a, b = rebuilt[var].values, shipped[var].values
+        if var in ("pi_a", "pi_r", "constraint", "valid"):
+            np.testing.assert_array_equal(a, b, err_msg=var)
+        else:
+            np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-6, equal_nan=True, err_msg=var)
     n = int(shipped.jump_count.values[0, 0])
     assert int(rebuilt.jump_count.values[0, 0]) == n
-    for var in ("jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2", "jump_gamma1", "jump_gamma2", "jump_kind"):
-        np.testing.assert_allclose(rebuilt[var].values[:n, 0, 0].astype(float),
-                                   shipped[var].values[:n, 0, 0].astype(float), rtol=1e-10, atol=1e-9, err_msg=var)
+    np.testing.assert_array_equal(rebuilt.jump_kind.values[:n, 0, 0], shipped.jump_kind.values[:n, 0, 0])
+    for var in ("jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2"):
+        np.testing.assert_allclose(rebuilt[var].values[:n, 0, 0], shipped[var].values[:n, 0, 0], rtol=1e-6,
+                                   err_msg=var)
+    for var in ("jump_gamma1", "jump_gamma2"):  # finite differences of h*: looser
+        np.testing.assert_allclose(rebuilt[var].values[:n, 0, 0], shipped[var].values[:n, 0, 0], rtol=1e-4,
+                                   atol=1e-6, err_msg=var)
