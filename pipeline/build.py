@@ -39,7 +39,7 @@ from .energy_state import (
     variable_attrs,
 )
 from .grids import GENERIC_DEFAULTS, VEHICLE_DEFAULTS, grid_from_spec
-from .jumps import JUMP_KINDS, find_jump_cells, refine_jumps
+from .jumps import JUMP_KINDS, align_jump_slots, find_jump_cells, refine_jumps
 from .progress import ProgressBar
 
 __all__ = ["build_table", "write_table", "reachable_energy", "default_build"]
@@ -255,24 +255,30 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
     data = {name: np.full(shape, np.nan) for name in BRANCH_VARIABLES}
     data["constraint"] = np.zeros(shape, dtype=np.int8)
     data["valid"] = np.zeros(shape, dtype=bool)
-    n_jump = max([int(np.max(np.bincount(r[1].column, minlength=1))) for r in results] + [0])
-    jshape = (max(n_jump, 0), masses.size, Ks.size)
-    jdata = {name: np.full(jshape, np.nan) for name in JUMP_VARIABLES}
-    jkind = np.zeros(jshape, dtype=np.int8)
-    jcount = np.zeros((masses.size, Ks.size), dtype=np.int32)
     names = {"jump_E": "E", "jump_V1": "V1", "jump_V2": "V2", "jump_h1": "h1", "jump_h2": "h2",
              "jump_gamma1": "gamma1", "jump_gamma2": "gamma2", "jump_P_over_Phi1": "J1", "jump_P_over_Phi2": "J2"}
+    picks, features = {}, {}
     for j, (vals, jumps) in enumerate(results):
         for name in data:
             data[name][:, :, j, :] = vals[name].transpose(2, 0, 1)
         for k in range(Ks.size):
             sel = np.flatnonzero(jumps.column == k)
             sel = sel[np.argsort(jumps.E[sel], kind="stable")]
-            c = sel.size
-            jcount[j, k] = c
+            picks[(j, k)] = (jumps, sel)
+            features[(j, k)] = (jumps.E[sel], jumps.h1[sel], jumps.h2[sel], jumps.kind[sel])
+    # one slot of the jump dimension is one physical jump across masses and K
+    order = [(j, k) for k in range(Ks.size) for j in range(masses.size)]
+    slots, n_slots = align_jump_slots(order, features)
+    jshape = (n_slots, masses.size, Ks.size)
+    jdata = {name: np.full(jshape, np.nan) for name in JUMP_VARIABLES}
+    jkind = np.zeros(jshape, dtype=np.int8)
+    jcount = np.zeros((masses.size, Ks.size), dtype=np.int32)
+    for (j, k), (jumps, sel) in picks.items():
+        jcount[j, k] = sel.size
+        for slot, i in zip(slots[(j, k)], sel):
             for name, field in names.items():
-                jdata[name][:c, j, k] = getattr(jumps, field)[sel]
-            jkind[:c, j, k] = jumps.kind[sel]
+                jdata[name][slot, j, k] = getattr(jumps, field)[i]
+            jkind[slot, j, k] = jumps.kind[i]
     dims = ("branch", "energy", "mass", "K")
     jdims = ("jump", "mass", "K")
     out = {}
@@ -288,11 +294,12 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
     coords = {
         "branch": ("branch", np.array([0, 1], dtype=np.int8),
                    {"long_name": "maximum of the objective over V: 0 global, 1 second-best separated"}),
-        "energy": ("energy", energies, {"units": "m", "long_name": "energy height E = h R/(R+h) + V^2/(2 g_s)",
-                                        "standard_name": "specific_energy_height"}),
+        "energy": ("energy", energies, {"units": "m", "long_name": "energy height E = h R/(R+h) + V^2/(2 g_s)"}),
         "mass": ("mass", masses, {"units": "kg", "long_name": "vehicle mass"}),
         "K": ("K", Ks, {"units": "kg m-3", "long_name": "fuel-volume weight of the cost (Eq. 3)"}),
-        "jump": ("jump", np.arange(jshape[0], dtype=np.int32), {"long_name": "jumps in order of energy"}),
+        "jump": ("jump", np.arange(jshape[0], dtype=np.int32),
+                 {"long_name": "jump slot: the same physical jump at every mass and K (NaN where a column lacks it), "
+                               "slots in order of their median energy"}),
     }
     from eclimb import __version__
 

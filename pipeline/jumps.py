@@ -177,3 +177,56 @@ def refine_jumps(pb: Problem, energy: np.ndarray, column: np.ndarray, cell: np.n
     return Jumps(column, Ebar, V1, V2, h1, h2, np.arcsin(s1), np.arcsin(s2), mxA.J[:, 0], mxB.J[:, 0], kind,
                  vA["constraint"][:, 0], vB["constraint"][:, 0])
 
+
+
+def align_jump_slots(columns: list[tuple[int, int]], features: dict) -> tuple[dict, int]:
+    """Give each jump a slot so that a slot is the same physical jump in every column.
+
+    Columns are visited mass by mass within each K (the order of ``columns``); each
+    jump is matched to the jump of the same kind in the neighbouring column already
+    visited (the previous mass, else the previous K) that is nearest in
+    (ln Ē, h1, h2), the altitudes scaled by the jump's own height; a jump with no
+    match within distance 1 opens a new slot. Slots are then numbered in order of their
+    median energy.
+
+    Parameters
+    ----------
+    columns : list of (j, k)
+        Mass and K indices, in visiting order.
+    features : dict
+        ``(j, k) -> (E, h1, h2, kind)``: arrays of that column's jumps, sorted by E.
+
+    Returns
+    -------
+    slots : dict
+        ``(j, k) -> list of slot numbers``, one per jump of the column.
+    n_slots : int
+    """
+    slot_of: dict = {}
+    slot_E: list[list[float]] = []
+    for j, k in columns:
+        E, h1, h2, kind = features[(j, k)]
+        ref = (j - 1, k) if (j - 1, k) in slot_of else ((j, k - 1) if (j, k - 1) in slot_of else None)
+        taken: set = set()
+        mine = []
+        for i in range(E.size):
+            best, best_d = None, 1.0
+            if ref is not None:
+                rE, rh1, rh2, rkind = features[ref]
+                for r, slot in enumerate(slot_of[ref]):
+                    if rkind[r] != kind[i] or slot in taken:
+                        continue
+                    scale = max(abs(rh1[r] - rh2[r]), 1000.0)
+                    d = abs(np.log(E[i] / rE[r])) + (abs(h1[i] - rh1[r]) + abs(h2[i] - rh2[r])) / scale
+                    if d < best_d:
+                        best, best_d = slot, d
+            if best is None:
+                best = len(slot_E)
+                slot_E.append([])
+            taken.add(best)
+            slot_E[best].append(float(E[i]))
+            mine.append(best)
+        slot_of[(j, k)] = mine
+    order = np.argsort([np.median(e) for e in slot_E], kind="stable")
+    renumber = {int(old): new for new, old in enumerate(order)}
+    return {col: [renumber[s] for s in slots] for col, slots in slot_of.items()}, len(slot_E)

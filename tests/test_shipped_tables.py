@@ -74,10 +74,33 @@ def test_a_rebuilt_slice_equals_the_shipped_table(name):
             np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-6, equal_nan=True, err_msg=var)
     n = int(shipped.jump_count.values[0, 0])
     assert int(rebuilt.jump_count.values[0, 0]) == n
-    np.testing.assert_array_equal(rebuilt.jump_kind.values[:n, 0, 0], shipped.jump_kind.values[:n, 0, 0])
+    # the slice has its own slots: compare its jumps with the shipped column's, in energy order
+    mine = np.flatnonzero(np.isfinite(rebuilt.jump_E.values[:, 0, 0]))
+    theirs = np.flatnonzero(np.isfinite(shipped.jump_E.values[:, 0, 0]))
+    mine = mine[np.argsort(rebuilt.jump_E.values[mine, 0, 0])]
+    theirs = theirs[np.argsort(shipped.jump_E.values[theirs, 0, 0])]
+    assert mine.size == theirs.size == n
+    np.testing.assert_array_equal(rebuilt.jump_kind.values[mine, 0, 0], shipped.jump_kind.values[theirs, 0, 0])
     for var in ("jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2"):
-        np.testing.assert_allclose(rebuilt[var].values[:n, 0, 0], shipped[var].values[:n, 0, 0], rtol=1e-6,
+        np.testing.assert_allclose(rebuilt[var].values[mine, 0, 0], shipped[var].values[theirs, 0, 0], rtol=1e-6,
                                    err_msg=var)
     for var in ("jump_gamma1", "jump_gamma2"):  # finite differences of h*: looser
-        np.testing.assert_allclose(rebuilt[var].values[:n, 0, 0], shipped[var].values[:n, 0, 0], rtol=1e-4,
+        np.testing.assert_allclose(rebuilt[var].values[mine, 0, 0], shipped[var].values[theirs, 0, 0], rtol=1e-4,
                                    atol=1e-6, err_msg=var)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_jump_slots_are_one_physical_jump_each(name):
+    """Along mass at fixed K a slot's jump moves smoothly (no slot mixes two jumps)."""
+    table = eclimb.open_table(name)
+    E = table.jump_E.values  # (slot, mass, K)
+    h1 = table.jump_h1.values
+    for s in range(E.shape[0]):
+        for k in range(E.shape[2]):
+            e = E[s, :, k]
+            ok = np.isfinite(e)
+            if ok.sum() > 1:
+                assert np.all(np.abs(np.diff(np.log(e[ok]))) < 0.3), (s, k, e)
+                assert np.all(np.abs(np.diff(h1[s, ok, k])) < 3000.0), (s, k, h1[s, :, k])
+        kinds = table.jump_kind.values[s][np.isfinite(E[s])]
+        assert np.unique(kinds).size == 1

@@ -151,10 +151,11 @@ def cmd_info(args: argparse.Namespace) -> int:
     ]
     kinds = {1: "dive", 2: "climb"}
     for j, mass in enumerate(m):
-        n = int(ds.jump_count.values[j, 0])
+        slots = [i for i in range(ds.sizes["jump"]) if math.isfinite(ds.jump_E.values[i, j, 0])]
+        slots.sort(key=lambda i: ds.jump_E.values[i, j, 0])
         items = [f"{ds.jump_E.values[i, j, 0] / 1e3:.4g} km: {ds.jump_h1.values[i, j, 0] / 1e3:.3g} -> "
                  f"{ds.jump_h2.values[i, j, 0] / 1e3:.3g} km {kinds.get(int(ds.jump_kind.values[i, j, 0]), '?')}"
-                 for i in range(n)]
+                 for i in slots]
         lines.append(f"  {mass:>10.6g} kg  " + ("; ".join(items) if items else "none"))
     lines.append(f"settings    {json.dumps(cfg['settings'], sort_keys=True)}")
     print("\n".join(lines))

@@ -83,3 +83,20 @@ def test_no_jump_cells_in_a_smooth_column():
     h = np.stack([h0, np.full(20, np.nan)], axis=1)[:, :, None]
     col, cell = find_jump_cells(h, np.isfinite(h))
     assert col.size == 0 and cell.size == 0
+
+
+def test_jump_slots_follow_each_jump_across_columns():
+    """A jump present only at some masses gets its own slot instead of shifting the others."""
+    from eclimb.pipeline.jumps import align_jump_slots
+
+    f = {  # (E, h1, h2, kind) per (mass, K) column, sorted by E
+        (0, 0): (np.array([12.3e3, 15.0e3, 24.2e3]), np.array([8.1e3, 5.7e3, 7.2e3]),
+                 np.array([4.4e3, 3.9e3, 8.7e3]), np.array([1, 1, 2])),
+        (1, 0): (np.array([12.9e3]), np.array([8.7e3]), np.array([5.1e3]), np.array([1])),
+        (0, 1): (np.array([12.4e3, 1.37e6]), np.array([8.1e3, 45e3]), np.array([4.5e3, 58e3]), np.array([1, 2])),
+    }
+    slots, n = align_jump_slots([(0, 0), (1, 0), (0, 1)], f)
+    assert n == 4
+    assert slots[(0, 0)] == [0, 1, 2]
+    assert slots[(1, 0)] == [0]  # the main dive keeps slot 0
+    assert slots[(0, 1)] == [0, 3]  # the climb near orbit energy is a slot of its own, last by energy
