@@ -629,7 +629,8 @@ def branch_values(pb: Problem, E, m, K, mx: Maxima, settings) -> dict[str, np.nd
     """Every branch variable at the maxima ``mx`` (shape (N, 2)), NaN where absent."""
     valid = mx.vertex >= 0
     vert = np.where(valid, mx.vertex, pb.vertices[0])
-    Vs = np.where(valid, mx.V, 0.5 * (speed_range(pb, E)[0] + speed_range(pb, E)[1])[:, None])
+    v_lo, v_hi, _ = speed_range(pb, E)
+    Vs = np.where(valid, mx.V, 0.5 * (v_lo + v_hi)[:, None])  # any feasible-looking speed; masked below
     pa = np.asarray(VERTICES)[vert, 0]
     pr = np.asarray(VERTICES)[vert, 1]
     vals = _values(pb, E[:, None], Vs, m[:, None], pa, pr, settings)

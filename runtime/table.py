@@ -229,7 +229,7 @@ def lookup(table: xr.Dataset, E, m, K=0.0, variables=("V", "h", "P_over_Phi", "p
 def _column_values(arrays, names, E, energy, jj, kk, Ebar_q, jE):
     """Values on column (jj, kk) of the maximum the query is on, interpolated in E.
 
-    Jumps are matched across columns by their order in energy. Only the jumps this
+    A slot of the jump dimension is the same jump in every column. Only the jumps this
     column has are counted, on both sides: those below the node, against those whose
     energy at the query's mass and K (``Ebar_q``; the column's own where the query has
     no such jump) lies below the query's energy.
@@ -244,41 +244,51 @@ def _column_values(arrays, names, E, energy, jj, kk, Ebar_q, jE):
     else:
         below_q = np.zeros(E.size, dtype=np.int64)
 
-    def branch_at(idx):
-        """Which branch holds the query's maximum at energy node idx (−1: none)."""
+    def node(idx):
+        """(idx, branch, ok) of the query's maximum at energy node idx: branch 0 where the
+        column has as many jumps below the node as the query below E, 1 where one more
+        or fewer (the other maximum), none otherwise."""
         if jE.shape[0]:
             below = np.sum(has & (col_E <= energy[idx][None, :]), axis=0)
         else:
             below = np.zeros(idx.shape, dtype=np.int64)
         diff = np.abs(below - below_q)
-        return np.where(diff == 0, 0, np.where(diff == 1, 1, -1))
+        b = np.where(diff == 1, 1, 0)
+        ok = (diff <= 1) & (valid[b, idx, jj, kk] > 0)
+        return idx, b, ok
 
-    def value(name, idx):
-        br = branch_at(idx)
-        b = np.maximum(br, 0)
-        ok = (br >= 0) & (valid[b, idx, jj, kk] > 0)
+    def value(name, nd):
+        idx, b, ok = nd
         return np.where(ok, arrays[name][b, idx, jj, kk].astype(np.float64), np.nan)
 
-    def label(idx):
+    def label(nd):
         """Vertex and active constraint at a node, as one number (NaN where missing)."""
-        return value("constraint", idx) * 4.0 + value("pi_a", idx) * 2.0 + value("pi_r", idx)
+        return value("constraint", nd) * 4.0 + vertex(nd)
+
+    def vertex(nd):
+        return value("pi_a", nd) * 2.0 + value("pi_r", nd)
 
     Eq = np.clip(E, energy[0], energy[-1])
     i0, t = _bracket(energy, Eq)
     i1 = np.minimum(i0 + 1, n_e - 1)
-    quad = n_e >= 4
-    vert0 = value("pi_a", i0) * 2.0 + value("pi_r", i0)
-    vert1 = value("pi_a", i1) * 2.0 + value("pi_r", i1)
-    out = {"_label": np.where(t < 0.5, label(i0), label(i1)),
+    ip = np.maximum(i0 - 1, 0)
+    inx = np.minimum(i1 + 1, n_e - 1)
+    n0, n1, n_prev, n_next = node(i0), node(i1), node(ip), node(inx)
+    vert0, vert1 = vertex(n0), vertex(n1)
+    out = {"_label": np.where(t < 0.5, label(n0), label(n1)),
            "_vertex": np.where((vert0 == vert1) | np.isnan(vert1), vert0, np.where(np.isnan(vert0), vert1, -1.0))}
+    quad = n_e >= 4
     if quad:
         idx4 = np.clip(i0 - 1, 0, n_e - 4)[None, :] + np.arange(4)[:, None]
         w4 = _lagrange(Eq, energy[idx4])
-        lab4 = np.stack([label(idx4[a]) for a in range(4)])
+        n4 = [node(idx4[a]) for a in range(4)]
+        lab4 = np.stack([label(nd) for nd in n4])
         smooth4 = np.all(lab4 == lab4[:1], axis=0)  # same vertex and constraint: no kink inside
+    de_prev = np.where(ip == i0, 1.0, energy[i0] - energy[ip])
+    de_next = np.where(inx == i1, 1.0, energy[inx] - energy[i1])
     for name in names:
-        v0 = value(name, i0)
-        v1 = value(name, i1)
+        v0 = value(name, n0)
+        v1 = value(name, n1)
         if name in LABELS:
             out[name] = np.where(t < 0.5, np.where(np.isnan(v0), v1, v0), np.where(np.isnan(v1), v0, v1))
             continue
@@ -287,19 +297,15 @@ def _column_values(arrays, names, E, energy, jj, kk, Ebar_q, jE):
         left = np.isnan(v1) & ~np.isnan(v0)
         right = np.isnan(v0) & ~np.isnan(v1)
         if left.any():
-            ip = np.maximum(i0 - 1, 0)
-            vp = value(name, ip)
-            de = np.where(ip == i0, 1.0, energy[i0] - energy[ip])
-            slope = np.where(np.isnan(vp) | (ip == i0), 0.0, (v0 - vp) / de)
+            vp = value(name, n_prev)
+            slope = np.where(np.isnan(vp) | (ip == i0), 0.0, (v0 - vp) / de_prev)
             lin = np.where(left, v0 + slope * (E - energy[i0]), lin)
         if right.any():
-            inx = np.minimum(i1 + 1, n_e - 1)
-            vn = value(name, inx)
-            de = np.where(inx == i1, 1.0, energy[inx] - energy[i1])
-            slope = np.where(np.isnan(vn) | (inx == i1), 0.0, (vn - v1) / de)
+            vn = value(name, n_next)
+            slope = np.where(np.isnan(vn) | (inx == i1), 0.0, (vn - v1) / de_next)
             lin = np.where(right, v1 + slope * (E - energy[i1]), lin)
         if quad:
-            v4 = np.stack([value(name, idx4[a]) for a in range(4)])
+            v4 = np.stack([value(name, nd) for nd in n4])
             full = np.all(np.isfinite(v4), axis=0) & smooth4
             lin = np.where(full, np.sum(w4 * np.where(full, v4, 0.0), axis=0), lin)
         out[name] = lin
