@@ -170,8 +170,12 @@ def _gravity(pb: Problem, h):
     return G_STANDARD * (pb.radius / (pb.radius + h)) ** 2
 
 
-def solve_alpha(pb: Problem, h, V, m, pi_a, pi_r, *, scan_step: float = 0.0873, iterations: int = 30):
+def solve_alpha(pb: Problem, h, V, m, pi_a, pi_r, *, scan_step: float = 0.0873, iterations: int = 30,
+                load_factor=None):
     """Angle of attack from Eq. 7: ``T_γ(α) + L(α) = m (g − V²/(R+h) − 2 Ω_γ V)``.
+
+    With ``load_factor`` n instead: ``T_γ(α) + L(α) = n m g`` (a commanded load factor,
+    as on the arcs of a transition).
 
     Parameters
     ----------
@@ -185,6 +189,8 @@ def solve_alpha(pb: Problem, h, V, m, pi_a, pi_r, *, scan_step: float = 0.0873, 
         root (at least the two limits and their midpoint are scanned). [rad]
     iterations : int
         Cap on the Illinois (modified regula falsi) iterations.
+    load_factor : array_like, optional
+        Commanded load factor n; default: the force balance of Eq. 7. [1]
 
     Returns
     -------
@@ -206,7 +212,10 @@ def solve_alpha(pb: Problem, h, V, m, pi_a, pi_r, *, scan_step: float = 0.0873, 
     t_lo = pi_a * airbreather_max_thrust(model, mach, V, h, a0, atm)[0]
     t_hi = pi_a * airbreather_max_thrust(model, mach, V, h, a1, atm)[0]
     t_r = pi_r * rocket_max_thrust(model, atm.pressure)[0]
-    need = _normal_force_needed(pb, h, V, m, _gravity(pb, h))
+    if load_factor is None:
+        need = _normal_force_needed(pb, h, V, m, _gravity(pb, h))
+    else:
+        need = np.broadcast_to(np.asarray(load_factor, dtype=np.float64) * m * _gravity(pb, h), h.shape)
     fv = model.thrust_vector_factor
 
     def f(alpha):

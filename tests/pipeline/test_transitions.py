@@ -1,0 +1,62 @@
+"""Transition arcs on the full equations: the departure that crosses Ē at V̄ (METHOD §7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import eclimb
+from eclimb.pipeline.energy_state import make_problem
+from eclimb.pipeline.transitions import branch_state_on_column, find_departure, fly_arcs
+
+
+@pytest.fixture(scope="module")
+def f4_dive(atmosphere):
+    """The F-4's transonic dive at its default-ish mass, from the shipped table."""
+    table = eclimb.open_table("f4")
+    v = eclimb.load_vehicle("f4")
+    pb = make_problem(v, objective="time", flat_earth=True, atmosphere=atmosphere)
+    j = 2
+    col = table.isel(mass=j, K=0)
+    slot = int(np.flatnonzero(np.isfinite(col.jump_E.values))[0])
+    jump = {name: float(col[f"jump_{name}"].values[slot]) for name in ("E", "V1", "V2", "gamma1", "gamma2", "h1")}
+    below = col.energy.values < jump["E"]
+    b0 = col.sel(branch=0)
+    branch = branch_state_on_column(pb, col.energy.values[below], b0.V.values[below], b0.h.values[below],
+                                    b0.P.values[below], float(col.mass), 0.0)
+    return pb, jump, branch, float(col.mass)
+
+
+def test_level_flight_at_n_1_keeps_the_path_angle(f4_dive):
+    """n = cos γ on a flat Earth: dγ/dt = 0 (a check of the γ equation flown)."""
+    pb, _, _, m = f4_dive
+    arc = fly_arcs(pb, np.array([9000.0]), np.array([250.0]), np.array([0.0]), np.array([m]), np.array([1.0]),
+                   np.array([1.0]), np.array([0.0]), t_max=10.0)
+    assert arc.status[0] == 2  # no event asked for: it flies to the time limit
+    assert abs(arc.gamma[0]) < 1e-12
+    assert arc.t[0] == pytest.approx(10.0)
+    assert arc.fuel[0] > 0.0 and arc.m[0] == pytest.approx(m - arc.fuel[0])
+
+
+def test_departure_crosses_E_bar_at_V_bar(f4_dive):
+    pb, jump, branch, _ = f4_dive
+    pairs = [(0.3, 1.5), (0.5, 2.0), (0.5, 2.5), (0.7, 2.0)]
+    n1 = np.array([p[0] for p in pairs])
+    n2 = np.array([p[1] for p in pairs])
+    V_bar = eclimb.transition_speed(jump["V1"], jump["V2"], n1, n2, jump["gamma1"], jump["gamma2"])
+    L = len(pairs)
+    E_d, arc, status, found = find_departure(pb, branch, np.full(L, jump["E"]), V_bar, n1)
+    ok = status == 0
+    # n1 = 0.7 cannot reach V̄ at Ē from any departure (as the issue found for the F-4)
+    assert list(ok) == [True, True, True, False]
+    assert np.isnan(E_d[3])
+    assert np.all(E_d[ok] < jump["E"])
+    np.testing.assert_allclose(arc.V, V_bar[found], atol=0.1)
+    np.testing.assert_allclose(arc.E, jump["E"], rtol=1e-6)  # the partial last step lands within mm
+    assert np.all(arc.gamma < 0.0)  # diving at the crossing
+    assert np.all(arc.h < jump["h1"])
+    # a later departure for the gentler first arc
+    assert E_d[0] > E_d[1]
+    for (a, b), e, v, t, g in zip([pairs[i] for i in found], E_d[found], arc.V, arc.t, np.degrees(arc.gamma)):
+        print(f"\nn1 {a}, n2 {b}: depart at E {e:.0f} m, cross E bar {jump['E']:.0f} m at {v:.2f} m/s "
+              f"after {t:.1f} s, gamma {g:.1f} deg")
