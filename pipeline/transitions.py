@@ -5,8 +5,7 @@ factor, flown with Eq. 1 (ε1 = ε2 = 1): n1 from the departure energy E_d on th
 before the jump until E = Ē, then n2 until the branch after it can be rejoined. Many
 arcs are flown at once, as lanes of one array, by a fixed-step fourth-order
 Runge–Kutta scheme; α comes at every stage from ``L + T_γ = n m g``. An arc stops at an
-event (an energy reached, or γ rising through a target path angle), located inside the
-last step by one partial step.
+event (an energy reached), located inside the last step by one partial step.
 
 The departure energy is the root of ``V(Ē; E_d) − V̄``: found by a scan of trial
 departures below Ē, all flown together, then Illinois iterations on the bracket.
@@ -44,7 +43,7 @@ class ArcResult(NamedTuple):
     fuel: np.ndarray  #: fuel burned [kg]
     volume: np.ndarray  #: fuel volume burned [m3]
     E: np.ndarray  #: energy height [m]
-    n_max_alpha: np.ndarray  #: largest |α| flown [rad]
+    alpha_max: np.ndarray  #: largest |α| flown [rad]
     status: np.ndarray  #: ARC_STATUS code
 
 
@@ -81,8 +80,7 @@ def _energy(pb: Problem, h, V):
     return energy_height(h, V, radius=pb.radius, flat_earth=pb.flat_earth)
 
 
-def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None,
-             stop_gamma: Callable[[np.ndarray], np.ndarray] | None = None, dt: float = 0.2,
+def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, dt: float = 0.2,
              t_max: float = 600.0) -> ArcResult:
     """Fly constant-load-factor arcs (lanes) until an event.
 
@@ -96,9 +94,7 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None,
     pi_a, pi_r : ndarray, shape (L,)
         Throttles, held along the arc. [1]
     stop_E : ndarray, shape (L,), optional
-        Stop where the energy reaches this value. [m]
-    stop_gamma : callable, optional
-        ``E -> γ_target`` (arrays of shape (L,)): stop where γ rises through it.
+        Stop where the energy reaches this value (the event). [m]
     dt : float
         Step. [s]
     t_max : float
@@ -127,11 +123,6 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None,
             target = stop_E[active]
             hit = (E_new >= target) & (E_old < target)
             frac = np.where(hit, (target - E_old) / (E_new - E_old), frac)
-        if stop_gamma is not None:
-            d_old = ya[2] - stop_gamma(E_old)
-            d_new = new[2] - stop_gamma(E_new)
-            hit = (d_old < 0.0) & (d_new >= 0.0)
-            frac = np.where(hit & np.isnan(frac), -d_old / (d_new - d_old), frac)
         done = np.isfinite(frac)
         if done.any():  # land on the event with one partial step from the last state
             idx = np.flatnonzero(done)
