@@ -41,6 +41,7 @@ from .energy_state import (
 from .grids import GENERIC_DEFAULTS, VEHICLE_DEFAULTS, grid_from_spec
 from .jumps import JUMP_KINDS, align_jump_slots, find_jump_cells, refine_jumps
 from .progress import ProgressBar
+from .transitions import DIVE_N1, DIVE_N2, TRANSITION_STATUS, column_transitions
 
 __all__ = ["build_table", "write_table", "reachable_energy", "default_build"]
 
@@ -54,6 +55,25 @@ JUMP_VARIABLES = {
     "jump_gamma2": ("rad", "flight-path angle of the branch after the jump"),
     "jump_P_over_Phi1": ("m kg-1", "objective of the branch before the jump at E bar (P/Phi, or P for time)"),
     "jump_P_over_Phi2": ("m kg-1", "objective of the branch after the jump at E bar"),
+}
+
+
+TRANSITION_VARIABLES = {
+    "transition_n1": ("1", "load factor flown on the first arc"),
+    "transition_n2": ("1", "load factor flown on the second arc"),
+    "V_bar": ("m s-1", "crossing speed at E bar by Eq. 19"),
+    "gamma_bar": ("rad", "flight-path angle flown at E bar (full equations)"),
+    "h_bar": ("m", "altitude flown at E bar"),
+    "depart_E": ("m", "departure energy: the first arc from here crosses E bar at V_bar"),
+    "rejoin_E": ("m", "energy where the second arc's path angle rises through the joined branch's"),
+    "rejoin_dh": ("m", "altitude above the joined branch at rejoin (left to the tracking law)"),
+    "rejoin_dgamma": ("rad", "path angle minus the joined branch's at rejoin"),
+    "transition_time": ("s", "time from departure to rejoin"),
+    "transition_fuel": ("kg", "fuel burned from departure to rejoin"),
+    "transition_cost": ("kg", "cost from departure to rejoin (fuel + K volume; time in s for the time objective)"),
+    "excess_time": ("s", "transition time minus the energy-state path's over the same energies (instant jump)"),
+    "excess_fuel": ("kg", "transition fuel minus the energy-state path's over the same energies"),
+    "excess_cost": ("kg", "transition cost minus the energy-state path's (s for the time objective)"),
 }
 
 
@@ -92,7 +112,21 @@ def _mass_column(pb: Problem, energy: np.ndarray, mass: float, Ks: np.ndarray, s
     h = np.where(valid, vals["h"].transpose(0, 2, 1), np.nan)
     col, cell = find_jump_cells(h, valid)
     jumps = refine_jumps(pb, energy, col, cell, np.full(Ks.size, mass), Ks, vals["V"].transpose(0, 2, 1), settings)
-    return vals, jumps
+    # every jump flown with every (n1, n2) pair, all K columns of this mass at once
+    order = np.lexsort((jumps.E, jumps.column))
+    k_of = jumps.column[order]
+    E_sorted = jumps.E[order]
+    E_prev = np.where(np.r_[False, k_of[1:] == k_of[:-1]], np.r_[-np.inf, E_sorted[:-1]], -np.inf)
+    per_jump = {name: v[:, k_of, :].transpose(1, 0, 2) for name, v in vals.items()}  # (J, n_e, 2)
+    jdict = {"E": E_sorted, "V1": jumps.V1[order], "V2": jumps.V2[order], "gamma1": jumps.gamma1[order],
+             "gamma2": jumps.gamma2[order], "kind": jumps.kind[order], "h1": jumps.h1[order], "h2": jumps.h2[order],
+             "E_prev": E_prev}
+    trans = column_transitions(pb, energy, per_jump, jdict, Ks[k_of], np.full(k_of.size, mass), settings=settings)
+    # back to the order of `jumps`
+    inverse = np.empty_like(order)
+    inverse[order] = np.arange(order.size)
+    trans = {name: v[inverse] for name, v in trans.items()}
+    return vals, jumps, trans
 
 
 def _earth(flat_earth, latitude, azimuth, defaults) -> dict:
@@ -258,13 +292,13 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
     names = {"jump_E": "E", "jump_V1": "V1", "jump_V2": "V2", "jump_h1": "h1", "jump_h2": "h2",
              "jump_gamma1": "gamma1", "jump_gamma2": "gamma2", "jump_P_over_Phi1": "J1", "jump_P_over_Phi2": "J2"}
     picks, features = {}, {}
-    for j, (vals, jumps) in enumerate(results):
+    for j, (vals, jumps, trans) in enumerate(results):
         for name in data:
             data[name][:, :, j, :] = vals[name].transpose(2, 0, 1)
         for k in range(Ks.size):
             sel = np.flatnonzero(jumps.column == k)
             sel = sel[np.argsort(jumps.E[sel], kind="stable")]
-            picks[(j, k)] = (jumps, sel)
+            picks[(j, k)] = (jumps, sel, trans)
             features[(j, k)] = (jumps.E[sel], jumps.h1[sel], jumps.h2[sel], jumps.kind[sel])
     # one slot of the jump dimension is one physical jump across masses and K
     order = [(j, k) for k in range(Ks.size) for j in range(masses.size)]
@@ -273,12 +307,19 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
     jdata = {name: np.full(jshape, np.nan) for name in JUMP_VARIABLES}
     jkind = np.zeros(jshape, dtype=np.int8)
     jcount = np.zeros((masses.size, Ks.size), dtype=np.int32)
-    for (j, k), (jumps, sel) in picks.items():
+    tshape = (n_slots, len(DIVE_N1), len(DIVE_N2), masses.size, Ks.size)
+    tdata = {name: np.full(tshape, np.nan) for name in TRANSITION_VARIABLES}
+    tstatus = np.full(tshape, -1, dtype=np.int8)
+    for (j, k), (jumps, sel, trans) in picks.items():
         jcount[j, k] = sel.size
         for slot, i in zip(slots[(j, k)], sel):
             for name, field in names.items():
                 jdata[name][slot, j, k] = getattr(jumps, field)[i]
             jkind[slot, j, k] = jumps.kind[i]
+            for name in TRANSITION_VARIABLES:
+                key = {"transition_n1": "n1", "transition_n2": "n2"}.get(name, name)
+                tdata[name][slot, :, :, j, k] = trans[key][i]
+            tstatus[slot, :, :, j, k] = trans["status"][i]
     dims = ("branch", "energy", "mass", "K")
     jdims = ("jump", "mass", "K")
     out = {}
@@ -291,12 +332,34 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
                                        "flag_values": np.arange(len(JUMP_KINDS), dtype=np.int8),
                                        "flag_meanings": " ".join(JUMP_KINDS)})
     out["jump_count"] = (("mass", "K"), jcount, {"long_name": "number of jumps at this mass and K"})
+    tdims = ("jump", "n1", "n2", "mass", "K")
+    for name, (units, long_name) in TRANSITION_VARIABLES.items():
+        out[name] = (tdims, tdata[name], {"units": units, "long_name": long_name})
+    out["transition_status"] = (tdims, tstatus, {
+        "long_name": "whether the transition was flown (0), or why not; -1: no jump in this slot",
+        "flag_values": np.arange(len(TRANSITION_STATUS), dtype=np.int8), "flag_meanings": " ".join(TRANSITION_STATUS)})
+    # the best pair of each jump by excess cost, among those flown
+    n_pairs = len(DIVE_N1) * len(DIVE_N2)
+    cost = np.where(tstatus == 0, tdata["excess_cost"], np.inf).reshape(n_slots, n_pairs, masses.size, Ks.size)
+    best = np.argmin(cost, axis=1) if n_slots else np.zeros(jshape, dtype=np.int64)
+    has = np.isfinite(np.min(cost, axis=1)) if n_slots else np.zeros(jshape, dtype=bool)
+    n1_flown = tdata["transition_n1"].reshape(n_slots, n_pairs, masses.size, Ks.size)
+    n2_flown = tdata["transition_n2"].reshape(n_slots, n_pairs, masses.size, Ks.size)
+    pick = lambda a: np.where(has, np.take_along_axis(a, best[:, None], axis=1)[:, 0], np.nan)  # noqa: E731
+    out["best_n1"] = (jdims, pick(n1_flown), {"units": "1", "long_name": "load factor of the first arc of the "
+                                                                         "cheapest transition (least excess cost)"})
+    out["best_n2"] = (jdims, pick(n2_flown), {"units": "1", "long_name": "load factor of the second arc of the "
+                                                                         "cheapest transition"})
     coords = {
         "branch": ("branch", np.array([0, 1], dtype=np.int8),
                    {"long_name": "maximum of the objective over V: 0 global, 1 second-best separated"}),
         "energy": ("energy", energies, {"units": "m", "long_name": "energy height E = h R/(R+h) + V^2/(2 g_s)"}),
         "mass": ("mass", masses, {"units": "kg", "long_name": "vehicle mass"}),
         "K": ("K", Ks, {"units": "kg m-3", "long_name": "fuel-volume weight of the cost (Eq. 3)"}),
+        "n1": ("n1", np.asarray(DIVE_N1), {"units": "1", "long_name": "load factor of a dive's first arc "
+                                                                   "(a climb flies the swapped pair: n1 from n2)"}),
+        "n2": ("n2", np.asarray(DIVE_N2), {"units": "1", "long_name": "load factor of a dive's second arc "
+                                                                   "(a climb flies n2 from n1)"}),
         "jump": ("jump", np.arange(jshape[0], dtype=np.int32),
                  {"long_name": "jump slot: the same physical jump at every mass and K (NaN where a column lacks it), "
                                "slots in order of their median energy"}),

@@ -629,6 +629,7 @@ BRANCH_VARIABLES = {
     "Phi": ("kg s-1", "cost rate: fuel flow weighted by 1 + K/rho (fuel objective), or 1 (time)"),
     "P_over_Phi": ("m kg-1", "energy gained per unit cost, P/Phi (fuel objective) or P (time)"),
     "q": ("Pa", "dynamic pressure"),
+    "fuel_flow": ("kg s-1", "fuel flow of both engines, beta_a + beta_r"),
     "constraint": ("1", "edge of the feasible set the optimum sits on"),
     "valid": ("1", "whether this maximum exists"),
 }
@@ -645,7 +646,8 @@ def branch_values(pb: Problem, E, m, K, mx: Maxima, settings) -> dict[str, np.nd
     vals = _values(pb, E[:, None], Vs, m[:, None], pa, pr, settings)
     phi = _phi(pb, vals, K[:, None])
     out = {"V": mx.V, "h": vals.h, "mach": vals.mach, "alpha": vals.alpha, "pi_a": pa, "pi_r": pr,
-           "T_V": vals.T_V, "D": vals.D, "P": vals.P, "Phi": phi, "P_over_Phi": vals.P / phi, "q": vals.q}
+           "T_V": vals.T_V, "D": vals.D, "P": vals.P, "Phi": phi, "P_over_Phi": vals.P / phi, "q": vals.q,
+           "fuel_flow": vals.beta_a + vals.beta_r}
     nan = np.nan
     out = {k: np.where(valid, np.asarray(v, dtype=np.float64), nan) for k, v in out.items()}
     out["constraint"] = np.where(valid, mx.constraint, 0).astype(np.int8)

@@ -17,13 +17,15 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from eclimb.runtime.constants import G_STANDARD
 from eclimb.runtime.earth import energy_height
 from eclimb.runtime.eom import forces
 
-from .energy_state import DEFAULT_SETTINGS, Problem, branch_values, solve_alpha
+from .energy_state import DEFAULT_SETTINGS, Problem, _altitude, branch_values, solve_alpha
 from .jumps import _track
 
-__all__ = ["ARC_STATUS", "ArcResult", "branch_state_on_column", "fly_arcs", "find_departure"]
+__all__ = ["ARC_STATUS", "TRANSITION_STATUS", "ArcResult", "branch_state_on_column", "column_transitions", "fly_arcs",
+           "find_departure"]
 
 #: Arc status codes.
 ARC_STATUS = ("event", "alpha_limit", "time_limit", "ground")
@@ -76,12 +78,20 @@ def _step(pb, y, dt, n, pa, pr):
     return y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), ok1 & ok2 & ok3 & ok4, a1
 
 
+def _lane_interp(nodes, lanes, E):
+    """Per-lane linear interpolation in E of node values (clamped at the ends)."""
+    energy, values = nodes
+    i = np.clip(np.searchsorted(energy, E) - 1, 0, energy.size - 2)
+    w = np.clip((E - energy[i]) / (energy[i + 1] - energy[i]), 0.0, 1.0)
+    return values[lanes, i] * (1.0 - w) + values[lanes, i + 1] * w
+
+
 def _energy(pb: Problem, h, V):
     return energy_height(h, V, radius=pb.radius, flat_earth=pb.flat_earth)
 
 
-def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, dt: float = 0.2,
-             t_max: float = 600.0) -> ArcResult:
+def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_gamma=None, dt: float = 1.0,
+             t_max: float = 300.0) -> ArcResult:
     """Fly constant-load-factor arcs (lanes) until an event.
 
     Parameters
@@ -95,6 +105,9 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, dt: flo
         Throttles, held along the arc. [1]
     stop_E : ndarray, shape (L,), optional
         Stop where the energy reaches this value (the event). [m]
+    stop_gamma : (ndarray, ndarray), optional
+        ``(energy (n_e,), gamma (L, n_e))``: stop where γ rises through the path angle
+        interpolated in E from each lane's nodes (the rejoin of a branch). [m, rad]
     dt : float
         Step. [s]
     t_max : float
@@ -123,6 +136,11 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, dt: flo
             target = stop_E[active]
             hit = (E_new >= target) & (E_old < target)
             frac = np.where(hit, (target - E_old) / (E_new - E_old), frac)
+        if stop_gamma is not None:
+            d_old = ya[2] - _lane_interp(stop_gamma, active, E_old)
+            d_new = new[2] - _lane_interp(stop_gamma, active, E_new)
+            hit = (d_old < 0.0) & (d_new >= 0.0)
+            frac = np.where(hit & np.isnan(frac), -d_old / (d_new - d_old), frac)
         done = np.isfinite(frac)
         if done.any():  # land on the event with one partial step from the last state
             idx = np.flatnonzero(done)
@@ -142,9 +160,9 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, dt: flo
     return ArcResult(y[0], y[1], y[2], y[3], y[4], y[5], y[6], E, alpha_max, status)
 
 
-def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, trials=(0.002, 0.005, 0.01, 0.02, 0.03,
-                   0.04, 0.06, 0.08, 0.12, 0.16, 0.24, 0.32, 0.4), tol: float = 0.05, iterations: int = 30,
-                   dt: float = 0.2):
+def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, trials=(0.003, 0.01, 0.02, 0.04,
+                   0.08, 0.12, 0.18, 0.25, 0.33, 0.4), tol: float = 0.05, iterations: int = 30, dt: float = 1.0,
+                   E_floor=None):
     """Departure energy E_d < Ē from which the n1 arc crosses Ē at V̄ (lanes).
 
     Parameters
@@ -158,6 +176,8 @@ def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, tri
         Departures tried first, as fractions of Ē below it (the bracket search).
     tol : float
         Tolerance on the crossing speed. [m s-1]
+    E_floor : ndarray, shape (L,), optional
+        No departure at or below this energy (the previous jump of the column). [m]
 
     Returns
     -------
@@ -183,6 +203,8 @@ def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, tri
         return miss, arc
 
     miss, _ = shoot(Ed, rep)
+    if E_floor is not None:
+        miss = np.where(Ed > E_floor[rep], miss, np.nan)
     miss = miss.reshape(L, nt)
     # the first sign change of V(Ē) − V̄, counting departures downwards from Ē
     lo_E = np.full(L, np.nan)  # departure that arrives short of V̄ (nearer Ē)
@@ -270,3 +292,183 @@ def branch_state_on_column(pb: Problem, energy: np.ndarray, V_nodes: np.ndarray,
         return vals["h"][:, 0], mx.V[:, 0], gamma, m, vals["pi_a"][:, 0], vals["pi_r"][:, 0]
 
     return state
+
+
+#: Transition status codes (the table's ``transition_status``).
+TRANSITION_STATUS = ("ok", "no_departure", "alpha_limit", "no_rejoin", "ground", "load_factor_limit",
+                     "jump_unresolved")
+
+#: Default load-factor grids: a dive flies (n1, n2) from these; a climb the swapped pair.
+DIVE_N1 = (0.3, 0.5, 0.7)
+DIVE_N2 = (1.5, 2.0, 2.5)
+
+
+def _fill(values: np.ndarray) -> np.ndarray:
+    """Fill NaN along the last axis from the nearest valid node (forward, then backward)."""
+    out = values.copy()
+    n = out.shape[-1]
+    for i in range(1, n):
+        out[..., i] = np.where(np.isnan(out[..., i]), out[..., i - 1], out[..., i])
+    for i in range(n - 2, -1, -1):
+        out[..., i] = np.where(np.isnan(out[..., i]), out[..., i + 1], out[..., i])
+    return out
+
+
+def _side_nodes(energy, col, Ebar, before: bool):
+    """A branch's nodes (L, n_e) on one side of each lane's jump: branch 0 on its own side,
+    the other maximum (branch 1, where it exists) beyond Ē, gaps filled from neighbours."""
+    own = (energy[None, :] < Ebar[:, None]) if before else (energy[None, :] > Ebar[:, None])
+    out = {}
+    for name in ("V", "h", "P", "Phi", "fuel_flow", "pi_a", "pi_r"):
+        b0 = np.where(col["valid"][:, :, 0] > 0, col[name][:, :, 0], np.nan)
+        b1 = np.where(col["valid"][:, :, 1] > 0, col[name][:, :, 1], np.nan)
+        out[name] = _fill(np.where(own, b0, b1))
+    slope = np.gradient(out["h"], energy, axis=1)
+    out["gamma"] = np.arcsin(np.clip(slope * out["P"] / out["V"], -1.0, 1.0))
+    return out
+
+
+def _es_integrals(energy, nodes, lanes, E0, E1, n_sub=64):
+    """∫ dE/P, ∫ β dE/P, ∫ Φ dE/P from E0 to E1 along a branch's nodes (lanes)."""
+    f = np.linspace(0.0, 1.0, n_sub)
+    E = E0[:, None] + (E1 - E0)[:, None] * f[None, :]
+    rate = {k: np.stack([_lane_interp((energy, nodes[k]), lanes, E[:, i]) for i in range(n_sub)], axis=1)
+            for k in ("P", "fuel_flow", "Phi")}
+    dE = np.diff(E, axis=1)
+
+    def trap(y):
+        return np.sum(0.5 * (y[:, 1:] + y[:, :-1]) * dE, axis=1)
+
+    inv = 1.0 / rate["P"]
+    return trap(inv), trap(rate["fuel_flow"] * inv), trap(rate["Phi"] * inv)
+
+
+def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, K: np.ndarray, mass: np.ndarray,
+                       n1_grid=DIVE_N1, n2_grid=DIVE_N2, settings: dict | None = None, dt: float = 1.0) -> dict:
+    """Fly every jump of some table columns with every (n1, n2) pair.
+
+    Parameters
+    ----------
+    pb : Problem
+    energy : ndarray, shape (n_e,)
+        The energy grid. [m]
+    col : dict
+        Branch variables of each jump's column, ``name -> (J, n_e, 2)`` (one row per jump).
+    jumps : dict
+        ``E, V1, V2, gamma1, gamma2, kind, E_prev`` arrays of shape (J,): the jumps and
+        the energy of the jump before each on its column (−inf if none).
+    K, mass : ndarray, shape (J,)
+        Each jump's column. [kg m-3, kg]
+    n1_grid, n2_grid : sequence of float
+        Load factors of a dive's two arcs; a climb flies the swapped pair (n1 from
+        ``n2_grid``, n2 from ``n1_grid``).
+
+    Returns
+    -------
+    dict
+        Arrays of shape (J, len(n1_grid), len(n2_grid)): ``n1``, ``n2`` (flown), ``V_bar``,
+        ``gamma_bar``, ``h_bar`` (flown at Ē), ``depart_E``, ``rejoin_E``, ``rejoin_dh``,
+        ``rejoin_dgamma``, ``transition_time``, ``transition_fuel``, ``transition_cost``,
+        ``excess_time``, ``excess_fuel``, ``excess_cost``, ``status``.
+    """
+    from eclimb.runtime.transition import transition_speed
+
+    s = DEFAULT_SETTINGS if settings is None else settings
+    J = jumps["E"].size
+    a, b = len(n1_grid), len(n2_grid)
+    shape = (J, a, b)
+    jj = np.repeat(np.arange(J), a * b)
+    p1 = np.tile(np.repeat(np.asarray(n1_grid, float), b), J)
+    p2 = np.tile(np.tile(np.asarray(n2_grid, float), a), J)
+    dive = jumps["kind"][jj] == 1
+    n1 = np.where(dive, p1, p2)
+    n2 = np.where(dive, p2, p1)
+    out = {name: np.full(jj.size, np.nan) for name in (
+        "V_bar", "gamma_bar", "h_bar", "depart_E", "rejoin_E", "rejoin_dh", "rejoin_dgamma", "transition_time",
+        "transition_fuel", "transition_cost", "excess_time", "excess_fuel", "excess_cost")}
+    status = np.zeros(jj.size, dtype=np.int8)
+    out["n1"], out["n2"] = n1, n2
+    if J == 0:
+        out = {k: v.reshape(shape) for k, v in out.items()}
+        out["status"] = status.reshape(shape)
+        return out
+    lim = (n1 >= pb.model.load_factor_min) & (n1 <= pb.model.load_factor_max) & \
+        (n2 >= pb.model.load_factor_min) & (n2 <= pb.model.load_factor_max)
+    status[~lim] = TRANSITION_STATUS.index("load_factor_limit")
+    # a jump whose branches were not both found at Ē (its refinement lost one) is not flown
+    resolved = np.isfinite(jumps["V1"]) & np.isfinite(jumps["V2"]) & np.isfinite(jumps["gamma1"]) & \
+        np.isfinite(jumps["gamma2"]) & np.isfinite(jumps["h1"]) & np.isfinite(jumps["h2"])
+    status[~resolved[jj]] = TRANSITION_STATUS.index("jump_unresolved")
+    lim &= resolved[jj]
+    Ebar = jumps["E"][jj]
+    # R' and g at the transition: the mean altitude of the two branches at Ē
+    radius = None if pb.flat_earth else pb.radius + 0.5 * (jumps["h1"][jj] + jumps["h2"][jj])
+    g = G_STANDARD if pb.flat_earth else G_STANDARD * (pb.radius / radius) ** 2
+    V_bar = np.full(jj.size, np.nan)
+    if lim.any():
+        sel = np.flatnonzero(lim)
+        V_bar[sel] = transition_speed(jumps["V1"][jj][sel], jumps["V2"][jj][sel], n1[sel], n2[sel],
+                                      jumps["gamma1"][jj][sel], jumps["gamma2"][jj][sel], omega_gamma=pb.omega_gamma,
+                                      radius=None if radius is None else radius[sel],
+                                      g=g if np.ndim(g) == 0 else g[sel])
+    out["V_bar"] = V_bar
+    A = _side_nodes(energy, {k: v[jj] for k, v in col.items()}, Ebar, before=True)
+    B = _side_nodes(energy, {k: v[jj] for k, v in col.items()}, Ebar, before=False)
+    m_l, K_l = mass[jj], K[jj]
+
+    def branch_state(E, lanes):
+        """Branch 1 at E_d as the table gives it: V and γ interpolated on the nodes, h from
+        the energy, the throttles of the node below (no new maximisation per trial)."""
+        V = _lane_interp((energy, A["V"]), lanes, E)
+        h = _altitude(pb, E, V)
+        gamma = _lane_interp((energy, A["gamma"]), lanes, E)
+        i = np.clip(np.searchsorted(energy, E) - 1, 0, energy.size - 1)
+        return h, V, gamma, m_l[lanes], A["pi_a"][lanes, i], A["pi_r"][lanes, i]
+
+    go = np.flatnonzero(lim)
+    E_d = np.full(jj.size, np.nan)
+    if go.size:
+        sub_state = lambda E, lanes: branch_state(E, go[lanes])  # noqa: E731
+        Ed_g, arc1, st, found = find_departure(pb, sub_state, Ebar[go], V_bar[go], n1[go], dt=dt,
+                                               E_floor=jumps["E_prev"][jj][go])
+        E_d[go] = Ed_g
+        status[go[st != 0]] = TRANSITION_STATUS.index("no_departure")
+        lanes1 = go[found]
+        if lanes1.size:
+            ok1 = arc1.status == 0
+            status[lanes1[~ok1]] = np.array([0, 2, 3, 4])[arc1.status[~ok1]]
+            l1 = lanes1[ok1]
+            a1 = ArcResult(*(x[ok1] for x in arc1))
+            out["gamma_bar"][l1], out["h_bar"][l1] = a1.gamma, a1.h
+            # arc 2 with the joined branch's throttles at Ē, until γ rises through its path angle
+            pa = _lane_interp((energy, B["pi_a"]), l1, Ebar[l1] * (1 + 1e-9))
+            pr = _lane_interp((energy, B["pi_r"]), l1, Ebar[l1] * (1 + 1e-9))
+            pa, pr = np.round(pa), np.round(pr)
+            gam_nodes = (energy, B["gamma"][l1])
+            arc2 = fly_arcs(pb, a1.h, a1.V, a1.gamma, a1.m, n2[l1], pa, pr, stop_gamma=gam_nodes, dt=dt)
+            ok2 = arc2.status == 0
+            status[l1[~ok2]] = np.array([0, 2, 3, 4])[arc2.status[~ok2]]
+            l2 = l1[ok2]
+            a2 = ArcResult(*(x[ok2] for x in arc2))
+            a1 = ArcResult(*(x[ok2] for x in a1))
+            out["depart_E"][l2] = E_d[l2]
+            out["rejoin_E"][l2] = a2.E
+            out["rejoin_dh"][l2] = a2.h - _lane_interp((energy, B["h"]), l2, a2.E)
+            out["rejoin_dgamma"][l2] = a2.gamma - _lane_interp((energy, B["gamma"]), l2, a2.E)
+            t = a1.t + a2.t
+            fuel = a1.fuel + a2.fuel
+            vol = a1.volume + a2.volume
+            cost = t if pb.objective == 1 else fuel + K_l[l2] * vol
+            tA, fA, cA = _es_integrals(energy, A, l2, E_d[l2], Ebar[l2])
+            tB, fB, cB = _es_integrals(energy, B, l2, Ebar[l2], a2.E)
+            out["transition_time"][l2], out["transition_fuel"][l2], out["transition_cost"][l2] = t, fuel, cost
+            out["excess_time"][l2] = t - (tA + tB)
+            out["excess_fuel"][l2] = fuel - (fA + fB)
+            out["excess_cost"][l2] = cost - (cA + cB)
+    bad = status != 0
+    for name in out:
+        if name not in ("n1", "n2", "V_bar"):
+            out[name] = np.where(bad, np.nan, out[name])
+    out = {k: v.reshape(shape) for k, v in out.items()}
+    out["status"] = status.reshape(shape)
+    return out

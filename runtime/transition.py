@@ -60,9 +60,9 @@ def _check(V1, V2, n1, n2, gamma1, gamma2, omega_gamma, radius, g):
             "neither a dive (n1 < 1 < n2 with V1 < V2) nor a climb (n1 > 1 > n2 with V1 > V2)")
     if not np.isfinite(omega_gamma):
         raise ValueError(f"omega_gamma={omega_gamma!r} rad/s: expected a finite number")
-    if radius is not None and not (np.isfinite(radius) and radius > 0):
+    if radius is not None and not (np.all(np.isfinite(radius)) and np.all(np.asarray(radius) > 0)):
         raise ValueError(f"radius={radius!r} m: expected a positive number (R + h at the transition), or None")
-    if not (np.isfinite(g) and g > 0):
+    if not (np.all(np.isfinite(g)) and np.all(np.asarray(g) > 0)):
         raise ValueError(f"g={g!r} m/s2: expected a positive number")
     return V1, V2, n1, n2, gamma1, gamma2
 
@@ -114,9 +114,9 @@ def transition_speed(V1, V2, n1, n2, gamma1=0.0, gamma2=0.0, omega_gamma: float 
         Flight-path angles of the two branches at Ē. [rad]
     omega_gamma : float, optional
         Coriolis term Ω_γ. [rad s-1]
-    radius : float or None, optional
+    radius : float, array_like or None, optional
         R' = R + h at the transition; None for R' → ∞. [m]
-    g : float, optional
+    g : float or array_like, optional
         Gravity at the transition. [m s-2]
     method : {"eq19", "exact"}
         ``"eq19"``: V̄ by Eq. 19. ``"exact"``: a :class:`TransitionSpeed` with Eq. 19 and
@@ -143,10 +143,13 @@ def transition_speed(V1, V2, n1, n2, gamma1=0.0, gamma2=0.0, omega_gamma: float 
     if method not in ("eq19", "exact"):
         raise ValueError(f"method={method!r}: expected 'eq19' or 'exact'")
     args = _check(V1, V2, n1, n2, gamma1, gamma2, omega_gamma, radius, g)
-    v19 = _eq19(*args, float(omega_gamma), radius, float(g))
+    if radius is not None:
+        radius = np.asarray(radius, dtype=np.float64)
+    g = np.asarray(g, dtype=np.float64)
+    v19 = _eq19(*args, float(omega_gamma), radius, g)
     if method == "eq19":
         return v19
-    return TransitionSpeed(v19, _exact(*args, float(omega_gamma), radius, float(g)))
+    return TransitionSpeed(v19, _exact(*args, float(omega_gamma), radius, g))
 
 
 def crossing_angle(V1, V_bar, n1, gamma1=0.0, omega_gamma: float = 0.0, radius: float | None = None,

@@ -87,6 +87,16 @@ def test_a_rebuilt_slice_equals_the_shipped_table(name):
     for var in ("jump_gamma1", "jump_gamma2"):  # finite differences of h*: looser
         np.testing.assert_allclose(rebuilt[var].values[mine, 0, 0], shipped[var].values[theirs, 0, 0], rtol=1e-4,
                                    atol=1e-6, err_msg=var)
+    # the transitions of those jumps: the same outcome for every pair, the same numbers
+    # within the departure search's own tolerance (it stops when all lanes of a task are
+    # within 0.05 m/s, so a task with other lanes may stop an iteration earlier or later)
+    np.testing.assert_array_equal(rebuilt.transition_status.values[mine, :, :, 0, 0],
+                                  shipped.transition_status.values[theirs, :, :, 0, 0])
+    np.testing.assert_allclose(rebuilt.V_bar.values[mine, :, :, 0, 0], shipped.V_bar.values[theirs, :, :, 0, 0],
+                               rtol=1e-6, equal_nan=True)
+    for var in ("depart_E", "rejoin_E", "transition_time"):
+        np.testing.assert_allclose(rebuilt[var].values[mine, :, :, 0, 0], shipped[var].values[theirs, :, :, 0, 0],
+                                   rtol=2e-3, equal_nan=True, err_msg=var)
 
 
 @pytest.mark.parametrize("name", SHIPPED)
@@ -104,3 +114,24 @@ def test_jump_slots_are_one_physical_jump_each(name):
                 assert np.all(np.abs(np.diff(h1[s, ok, k])) < 3000.0), (s, k, h1[s, :, k])
         kinds = table.jump_kind.values[s][np.isfinite(E[s])]
         assert np.unique(kinds).size == 1
+
+
+def test_ssto_dive_transitions_are_reported_honestly():
+    """The ssto's transonic dive at 190 t: what each (n1, n2) pair gives, and a status
+    (with no numbers) for each pair that cannot fly it."""
+    from eclimb.pipeline.transitions import TRANSITION_STATUS
+
+    t = eclimb.open_table("ssto").sel(mass=190000.0, K=0.0)
+    slot = int(np.nanargmin(np.where(t.jump_kind.values == 1, t.jump_E.values, np.nan)))
+    st = t.transition_status.values[slot]
+    ex = t.excess_fuel.values[slot]
+    assert (st == 0).any(), "at least one pair flies the ssto's dive"
+    assert np.all(np.isfinite(ex[st == 0])) and np.all(np.isnan(ex[st != 0]))
+    assert np.all(np.isnan(t.depart_E.values[slot][st != 0]))
+    print(f"\nssto dive at E bar {float(t.jump_E[slot]):.0f} m, 190 t, K = 0: excess fuel [kg] / status")
+    for a, n1 in enumerate(t.n1.values):
+        cells = [f"{ex[a, b]:7.1f}" if st[a, b] == 0 else f"{TRANSITION_STATUS[st[a, b]]:>12}"
+                 for b in range(t.sizes["n2"])]
+        print(f"  n1 {n1:.1f}: " + "  ".join(cells))
+    best = float(t.best_n1[slot]), float(t.best_n2[slot])
+    print(f"  best pair {best}")

@@ -153,9 +153,13 @@ def cmd_info(args: argparse.Namespace) -> int:
     for j, mass in enumerate(m):
         slots = [i for i in range(ds.sizes["jump"]) if math.isfinite(ds.jump_E.values[i, j, 0])]
         slots.sort(key=lambda i: ds.jump_E.values[i, j, 0])
+        def best(i):
+            n1, n2 = ds.best_n1.values[i, j, 0], ds.best_n2.values[i, j, 0]
+            return f", flown best with n1 {n1:g}, n2 {n2:g}" if math.isfinite(n1) else ", no pair flies it"
+
         items = [f"{ds.jump_E.values[i, j, 0] / 1e3:.4g} km: {ds.jump_h1.values[i, j, 0] / 1e3:.3g} -> "
                  f"{ds.jump_h2.values[i, j, 0] / 1e3:.3g} km {kinds.get(int(ds.jump_kind.values[i, j, 0]), '?')}"
-                 for i in slots]
+                 f"{best(i)}" for i in slots]
         lines.append(f"  {mass:>10.6g} kg  " + ("; ".join(items) if items else "none"))
     lines.append(f"settings    {json.dumps(cfg['settings'], sort_keys=True)}")
     print("\n".join(lines))
