@@ -121,7 +121,7 @@ def _mass_column(pb: Problem, energy: np.ndarray, mass: float, Ks: np.ndarray, s
     jdict = {"E": E_sorted, "V1": jumps.V1[order], "V2": jumps.V2[order], "gamma1": jumps.gamma1[order],
              "gamma2": jumps.gamma2[order], "kind": jumps.kind[order], "h1": jumps.h1[order], "h2": jumps.h2[order],
              "E_prev": E_prev}
-    trans = column_transitions(pb, energy, per_jump, jdict, Ks[k_of], np.full(k_of.size, mass), settings=settings)
+    trans = column_transitions(pb, energy, per_jump, jdict, Ks[k_of], np.full(k_of.size, mass))
     # back to the order of `jumps`
     inverse = np.empty_like(order)
     inverse[order] = np.arange(order.size)

@@ -23,7 +23,6 @@ from eclimb.runtime.atmosphere import Atmosphere, AtmosphereTable, atmosphere_st
 from eclimb.runtime.constants import EARTH_RADIUS, G_STANDARD
 from eclimb.runtime.eom import OBJECTIVES
 from eclimb.runtime.vehicle import (
-    NONE,
     Vehicle,
     VehicleModel,
     aerodynamic_coefficients,

@@ -52,7 +52,7 @@ def parse_grid(spec: str | float | list, name: str) -> np.ndarray:
     ValueError
         Naming the option, the spec and what was expected.
     """
-    expected = f"expected START:STOP:N, START:STOP:N:log or a comma-separated list of numbers"
+    expected = "expected START:STOP:N, START:STOP:N:log or a comma-separated list of numbers"
     if isinstance(spec, str):
         text = spec.strip()
         if ":" in text:

@@ -344,7 +344,7 @@ def _es_integrals(energy, nodes, lanes, E0, E1, n_sub=64):
 
 
 def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, K: np.ndarray, mass: np.ndarray,
-                       n1_grid=DIVE_N1, n2_grid=DIVE_N2, settings: dict | None = None, dt: float = 1.0) -> dict:
+                       n1_grid=DIVE_N1, n2_grid=DIVE_N2, dt: float = 1.0) -> dict:
     """Fly every jump of some table columns with every (n1, n2) pair.
 
     Parameters
@@ -373,7 +373,6 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
     """
     from eclimb.runtime.transition import transition_speed
 
-    s = DEFAULT_SETTINGS if settings is None else settings
     J = jumps["E"].size
     a, b = len(n1_grid), len(n2_grid)
     shape = (J, a, b)
