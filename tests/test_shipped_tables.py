@@ -135,3 +135,22 @@ def test_ssto_dive_transitions_are_reported_honestly():
         print(f"  n1 {n1:.1f}: " + "  ".join(cells))
     best = float(t.best_n1[slot]), float(t.best_n2[slot])
     print(f"  best pair {best}")
+
+
+def test_a_climb_transition_is_flown_in_the_ssto_table():
+    """The n1 > 1 > n2 path: some of the ssto's small high-K climbs fly (the table's own
+    example of a climb transition)."""
+    t = eclimb.open_table("ssto")
+    climb = (t.jump_kind.values == 2)[:, None, None]  # (jump, 1, 1, mass, K)
+    ok = (t.transition_status.values == 0) & climb
+    assert ok.any(), "no climb transition flies in the shipped ssto table"
+    n1 = t.transition_n1.values[ok]
+    n2 = t.transition_n2.values[ok]
+    assert np.all((n1 > 1.0) & (n2 < 1.0))
+    E_bar = np.broadcast_to(t.jump_E.values[:, None, None], ok.shape)[ok]
+    assert np.all(t.depart_E.values[ok] < E_bar)
+    h1 = np.broadcast_to(t.jump_h1.values[:, None, None], ok.shape)[ok]
+    h2 = np.broadcast_to(t.jump_h2.values[:, None, None], ok.shape)[ok]
+    assert np.all(h1 < h2)  # a climb
+    assert np.all(np.isfinite(t.excess_cost.values[ok]))
+    print(f"\n{ok.sum()} climb transitions fly; n1 {sorted(set(n1))}, n2 {sorted(set(n2))}")
