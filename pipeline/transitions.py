@@ -21,11 +21,10 @@ from eclimb.runtime.constants import G_STANDARD
 from eclimb.runtime.earth import energy_height
 from eclimb.runtime.eom import forces
 
-from .energy_state import DEFAULT_SETTINGS, Problem, _altitude, branch_values, solve_alpha
-from .jumps import _track
+from .energy_state import Problem, _altitude, solve_alpha
 
-__all__ = ["ARC_STATUS", "TRANSITION_STATUS", "ArcResult", "branch_state_on_column", "column_transitions", "fly_arcs",
-           "find_departure"]
+__all__ = ["ARC_STATUS", "TRANSITION_STATUS", "ArcResult", "column_transitions", "find_departure", "fly_arcs",
+           "node_branch_state"]
 
 #: Arc status codes.
 ARC_STATUS = ("event", "alpha_limit", "time_limit", "ground")
@@ -202,94 +201,82 @@ def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, tri
         miss = np.where(arc.status == 0, arc.V - V_bar[lanes], np.nan)
         return miss, arc
 
-    miss, _ = shoot(Ed, rep)
+    miss, trial_arc = shoot(Ed, rep)
     if E_floor is not None:
         miss = np.where(Ed > E_floor[rep], miss, np.nan)
     miss = miss.reshape(L, nt)
-    # the first sign change of V(Ē) − V̄, counting departures downwards from Ē
-    lo_E = np.full(L, np.nan)  # departure that arrives short of V̄ (nearer Ē)
-    hi_E = np.full(L, np.nan)  # departure that overshoots V̄ (farther below)
-    f_lo = np.full(L, np.nan)
-    f_hi = np.full(L, np.nan)
     E_grid = Ed.reshape(L, nt)
-    for i in range(L):
-        prev = None
-        for j in range(nt):
-            if not np.isfinite(miss[i, j]):
-                continue
-            if prev is not None and np.sign(miss[i, j]) != np.sign(miss[i, prev]):
-                lo_E[i], f_lo[i] = E_grid[i, prev], miss[i, prev]
-                hi_E[i], f_hi[i] = E_grid[i, j], miss[i, j]
-                break
-            prev = j
-    found = np.isfinite(lo_E)
-    E_d = np.full(L, np.nan)
+    # the first sign change of V(Ē) − V̄ between successive flown trials, counting
+    # departures downwards from Ē (unflown trials are skipped over, not counted)
+    flown = np.isfinite(miss)
+    col = np.arange(nt)[None, :]
+    last = np.maximum.accumulate(np.where(flown, col, -1), axis=1)  # latest flown trial so far
+    prev = np.concatenate([np.full((L, 1), -1), last[:, :-1]], axis=1)  # ... before this one
+    rows = np.arange(L)[:, None]
+    m_prev = np.where(prev >= 0, miss[rows, np.maximum(prev, 0)], np.nan)
+    change = flown & (prev >= 0) & (np.sign(miss) != np.sign(m_prev))
+    found = change.any(axis=1)
+    j = np.argmax(change, axis=1)
+    i = prev[np.arange(L), j]
     lanes = np.flatnonzero(found)
-    a, b, fa, fb = lo_E[lanes], hi_E[lanes], f_lo[lanes], f_hi[lanes]
-    side = np.zeros(lanes.size, dtype=np.int8)
+    a, fa = E_grid[lanes, i[lanes]], miss[lanes, i[lanes]]  # arrives short of V̄ (nearer Ē)
+    b, fb = E_grid[lanes, j[lanes]], miss[lanes, j[lanes]]  # overshoots (farther below)
     best_E, best_f = a.copy(), fa.copy()
+    best_arc = ArcResult(*(x[lanes * nt + i[lanes]] for x in trial_arc))
+    side = np.zeros(lanes.size, dtype=np.int8)
     for it in range(iterations):
-        if lanes.size == 0:
+        if lanes.size == 0 or np.all(np.abs(best_f) < tol):
             break
         c = (a * fb - b * fa) / (fb - fa)
         # every third step a bisection: the bracket shrinks even where regula falsi stalls
         c = np.where(np.isfinite(c) & (it % 3 != 2), c, 0.5 * (a + b))
-        fc, _ = shoot(c, lanes)
-        flown = np.isfinite(fc)
-        fc = np.where(flown, fc, fb)  # an arc that failed: treat as beyond the root
-        better = flown & (np.abs(fc) < np.abs(best_f))
+        fc, arc_c = shoot(c, lanes)
+        ok = np.isfinite(fc)
+        fc = np.where(ok, fc, fb)  # an arc that failed: treat as beyond the root
+        better = ok & (np.abs(fc) < np.abs(best_f))
         best_E = np.where(better, c, best_E)
         best_f = np.where(better, fc, best_f)
+        best_arc = ArcResult(*(np.where(better, new, old) for new, old in zip(arc_c, best_arc)))
         same_as_a = np.sign(fc) == np.sign(fa)
         fb = np.where(same_as_a & (side == 1), 0.5 * fb, fb)
         fa = np.where(~same_as_a & (side == -1), 0.5 * fa, fa)
         a, fa = np.where(same_as_a, c, a), np.where(same_as_a, fc, fa)
         b, fb = np.where(same_as_a, b, c), np.where(same_as_a, fb, fc)
         side = np.where(same_as_a, 1, -1).astype(np.int8)
-        if np.all(np.abs(best_f) < tol):
-            break
+    E_d = np.full(L, np.nan)
     E_d[lanes] = best_E
     status = np.where(found, 0, 1).astype(np.int8)
-    ok_lanes = np.flatnonzero(found)
-    arc = None
-    if ok_lanes.size:
-        _, arc = shoot(E_d[ok_lanes], ok_lanes)
-    return E_d, arc, status, ok_lanes
+    return E_d, (best_arc if lanes.size else None), status, lanes
 
 
-def branch_state_on_column(pb: Problem, energy: np.ndarray, V_nodes: np.ndarray, h_nodes: np.ndarray,
-                           P_nodes: np.ndarray, mass: float, K: float, settings: dict | None = None) -> Callable:
-    """The state of one branch at any energy, for departures from it.
+def node_branch_state(pb: Problem, energy: np.ndarray, nodes: dict, mass: np.ndarray) -> Callable:
+    """The state of a branch at any energy, as the table gives it (lanes).
 
     Parameters
     ----------
     pb : Problem
-    energy, V_nodes, h_nodes, P_nodes : ndarray
-        The branch on (part of) a table column's energy grid: speed, altitude and
-        excess power at the nodes. [m, m s-1, m, m s-1]
-    mass, K : float
-        The column's mass [kg] and K [kg m-3].
+    energy : ndarray, shape (n_e,)
+        The energy grid. [m]
+    nodes : dict
+        ``V``, ``gamma``, ``pi_a``, ``pi_r``: the branch on the grid, arrays (L, n_e) (one
+        row per lane; see :func:`_side_nodes`).
+    mass : ndarray, shape (L,)
+        Mass of each lane. [kg]
 
     Returns
     -------
     callable
-        ``(E, lanes) -> (h, V, gamma, m, pi_a, pi_r)``: the branch's maximum tracked
-        near the nodes' speed (±40 m/s) with its throttles, and the path angle of the
-        branch, sin γ = (dh*/dE) P / V, interpolated from the nodes (a finite difference
-        of two refined maxima would carry their last-digit noise into γ, and the
-        departure is sensitive to γ).
+        ``(E, lanes) -> (h, V, gamma, m, pi_a, pi_r)``: V and γ interpolated on the nodes,
+        h from the energy, the throttles of the node below. No new maximisation per
+        trial; and γ from the nodes' smooth slope, not from a finite difference of two
+        refined maxima, whose last-digit noise the departure is sensitive to.
     """
-    s = DEFAULT_SETTINGS if settings is None else settings
-    slope = np.gradient(h_nodes, energy) if energy.size > 1 else np.zeros(1)
-    gamma_nodes = np.arcsin(np.clip(slope * P_nodes / V_nodes, -1.0, 1.0))
 
     def state(E, lanes):
-        m = np.full(E.shape, float(mass))
-        k = np.full(E.shape, float(K))
-        mx = _track(pb, E, m, k, np.interp(E, energy, V_nodes), np.full(E.shape, 40.0), s)
-        vals = branch_values(pb, E, m, k, mx, s)
-        gamma = np.interp(E, energy, gamma_nodes)
-        return vals["h"][:, 0], mx.V[:, 0], gamma, m, vals["pi_a"][:, 0], vals["pi_r"][:, 0]
+        V = _lane_interp((energy, nodes["V"]), lanes, E)
+        gamma = _lane_interp((energy, nodes["gamma"]), lanes, E)
+        i = np.clip(np.searchsorted(energy, E) - 1, 0, energy.size - 1)
+        return _altitude(pb, E, V), V, gamma, mass[lanes], nodes["pi_a"][lanes, i], nodes["pi_r"][lanes, i]
 
     return state
 
@@ -411,18 +398,11 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
                                       radius=None if radius is None else radius[sel],
                                       g=g if np.ndim(g) == 0 else g[sel])
     out["V_bar"] = V_bar
-    A = _side_nodes(energy, {k: v[jj] for k, v in col.items()}, Ebar, before=True)
-    B = _side_nodes(energy, {k: v[jj] for k, v in col.items()}, Ebar, before=False)
-    m_l, K_l = mass[jj], K[jj]
-
-    def branch_state(E, lanes):
-        """Branch 1 at E_d as the table gives it: V and γ interpolated on the nodes, h from
-        the energy, the throttles of the node below (no new maximisation per trial)."""
-        V = _lane_interp((energy, A["V"]), lanes, E)
-        h = _altitude(pb, E, V)
-        gamma = _lane_interp((energy, A["gamma"]), lanes, E)
-        i = np.clip(np.searchsorted(energy, E) - 1, 0, energy.size - 1)
-        return h, V, gamma, m_l[lanes], A["pi_a"][lanes, i], A["pi_r"][lanes, i]
+    lane_col = {k: v[jj] for k, v in col.items()}
+    A = _side_nodes(energy, lane_col, Ebar, before=True)
+    B = _side_nodes(energy, lane_col, Ebar, before=False)
+    K_l = K[jj]
+    branch_state = node_branch_state(pb, energy, A, mass[jj])
 
     go = np.flatnonzero(lim)
     E_d = np.full(jj.size, np.nan)

@@ -7,23 +7,27 @@ import pytest
 
 import eclimb
 from eclimb.pipeline.energy_state import make_problem
-from eclimb.pipeline.transitions import branch_state_on_column, find_departure, fly_arcs
+from eclimb.pipeline.transitions import _side_nodes, find_departure, fly_arcs, node_branch_state
 
 
 @pytest.fixture(scope="module")
 def f4_dive(atmosphere):
-    """The F-4's transonic dive at its default-ish mass, from the shipped table."""
+    """The F-4's transonic dive at 18 t, from the shipped table: (problem, jump, a factory
+    of the branch-1 state for L lanes, mass)."""
     table = eclimb.open_table("f4")
     v = eclimb.load_vehicle("f4")
     pb = make_problem(v, objective="time", flat_earth=True, atmosphere=atmosphere)
-    j = 2
-    col = table.isel(mass=j, K=0)
+    col = table.isel(mass=2, K=0)
     slot = int(np.flatnonzero(np.isfinite(col.jump_E.values))[0])
     jump = {name: float(col[f"jump_{name}"].values[slot]) for name in ("E", "V1", "V2", "gamma1", "gamma2", "h1")}
-    below = col.energy.values < jump["E"]
-    b0 = col.sel(branch=0)
-    branch = branch_state_on_column(pb, col.energy.values[below], b0.V.values[below], b0.h.values[below],
-                                    b0.P.values[below], float(col.mass), 0.0)
+    names = ("V", "h", "P", "Phi", "fuel_flow", "pi_a", "pi_r", "valid")
+    values = {k: np.moveaxis(col[k].values, 0, -1)[None] for k in names}  # (1, n_e, 2)
+
+    def branch(L):
+        lanes = {k: np.repeat(v, L, axis=0) for k, v in values.items()}
+        nodes = _side_nodes(col.energy.values, lanes, np.full(L, jump["E"]), before=True)
+        return node_branch_state(pb, col.energy.values, nodes, np.full(L, float(col.mass)))
+
     return pb, jump, branch, float(col.mass)
 
 
@@ -45,7 +49,7 @@ def test_departure_crosses_E_bar_at_V_bar(f4_dive):
     n2 = np.array([p[1] for p in pairs])
     V_bar = eclimb.transition_speed(jump["V1"], jump["V2"], n1, n2, jump["gamma1"], jump["gamma2"])
     L = len(pairs)
-    E_d, arc, status, found = find_departure(pb, branch, np.full(L, jump["E"]), V_bar, n1)
+    E_d, arc, status, found = find_departure(pb, branch(L), np.full(L, jump["E"]), V_bar, n1)
     ok = status == 0
     # n1 = 0.7 cannot reach V̄ at Ē from any departure (as the issue found for the F-4)
     assert list(ok) == [True, True, True, False]
