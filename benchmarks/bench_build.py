@@ -8,6 +8,9 @@ mass x K) and the time per grid point; and whether the cluster's table equals th
 local process pool's (every data variable and coordinate, NaN equal to NaN; the
 ``history`` attribute, which holds the build time, is left out). This is the
 measurement behind the choice of the process pool as the default local scheduler.
+It also prints the cost of the build's transition stage (every jump flown with every
+(n1, n2) pair): flown again serially from the built table, its wall time, the time per
+transition and the number of arc integrations and RK4 steps.
 
 Each build is timed once (the best of ``--repeat`` runs if given); the cluster's
 start-up is timed separately and is not part of its build time. A full build of the
@@ -50,6 +53,43 @@ def _same_table(a: xr.Dataset, b: xr.Dataset) -> tuple[bool, str]:
     return True, ""
 
 
+def transition_stage(table: xr.Dataset) -> dict:
+    """Fly the transition stage of a built table again, serially, from the table itself:
+    every mass's jumps with every (n1, n2) pair (:func:`~eclimb.pipeline.build.mass_transitions`,
+    as the build runs it). Counts the arc integrations (``fly_arcs`` lanes) and their RK4
+    steps. Returns the wall time, the transitions asked for and flown, and the counts."""
+    from eclimb.pipeline import transitions
+    from eclimb.pipeline.build import mass_transitions, table_column_inputs
+    from eclimb.pipeline.energy_state import make_problem
+
+    v = eclimb.load_vehicle(table.attrs["vehicle"])
+    pb = make_problem(v, objective=table.attrs["objective"], flat_earth=table.attrs["earth_model"] == "flat",
+                      omega_gamma=float(table.attrs["omega_gamma"]))
+    counts = {"integrations": 0, "steps": 0}
+    fly = transitions.fly_arcs
+
+    def counted(*args, **kwargs):
+        arc = fly(*args, **kwargs)
+        counts["integrations"] += arc.h.size
+        counts["steps"] += int(np.sum(np.ceil(arc.t / kwargs.get("dt", 1.0))))
+        return arc
+
+    energy, Ks = table.energy.values, table.K.values
+    seconds, asked, flown = 0.0, 0, 0
+    transitions.fly_arcs = counted
+    try:
+        for j, mass in enumerate(table.mass.values):
+            vals, jumps = table_column_inputs(table, j)
+            t0 = time.perf_counter()
+            trans = mass_transitions(pb, energy, vals, jumps, Ks, float(mass))
+            seconds += time.perf_counter() - t0
+            asked += trans["status"].size
+            flown += int(np.sum(trans["status"] == 0))
+    finally:
+        transitions.fly_arcs = fly
+    return {"seconds": seconds, "transitions": asked, "ok": flown, **counts}
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--vehicles", nargs="+", default=eclimb.shipped_vehicles(), metavar="NAME",
@@ -79,6 +119,12 @@ def main(argv=None) -> None:
                 points = n_e * n_m * n_k
                 print(f"{name:<9} {f'{n_e} x {n_m} x {n_k}':>18} {points:>7} {label:<14} "
                       f"{seconds:>7.2f} s {seconds / points * 1e3:>8.2f} ms", flush=True)
+            stage = transition_stage(runs["processes"][1])
+            n = max(stage["transitions"], 1)
+            print(f"{name:<9} transition stage, flown again serially from the table: {stage['seconds']:.1f} s for "
+                  f"{stage['transitions']} transitions ({stage['ok']} flown to rejoin), "
+                  f"{1e3 * stage['seconds'] / n:.0f} ms per transition; {stage['integrations']} arc integrations "
+                  f"({stage['integrations'] / n:.0f} per transition), {stage['steps']} RK4 lane-steps", flush=True)
             same, why = _same_table(runs["processes"][1], runs["LocalCluster"][1])
             print(f"{name:<9} LocalCluster table equals the local (processes) table: "
                   f"{'yes' if same else 'NO (' + why + ')'}")

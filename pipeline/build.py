@@ -29,6 +29,7 @@ from eclimb.runtime.vehicle import Vehicle, load_vehicle
 
 from .energy_state import (
     BRANCH_VARIABLES,
+    CONSTRAINTS,
     DEFAULT_SETTINGS,
     Problem,
     check_inputs,
@@ -39,7 +40,7 @@ from .energy_state import (
     variable_attrs,
 )
 from .grids import GENERIC_DEFAULTS, VEHICLE_DEFAULTS, grid_from_spec
-from .jumps import JUMP_KINDS, align_jump_slots, find_jump_cells, refine_jumps
+from .jumps import JUMP_KINDS, Jumps, align_jump_slots, find_jump_cells, refine_jumps
 from .progress import ProgressBar
 from .transitions import DIVE_N1, DIVE_N2, TRANSITION_STATUS, column_transitions
 
@@ -51,7 +52,8 @@ JUMP_VARIABLES = {
     "jump_V2": ("m s-1", "speed of the branch flown after the jump"),
     "jump_h1": ("m", "altitude of the branch flown before the jump"),
     "jump_h2": ("m", "altitude of the branch flown after the jump"),
-    "jump_gamma1": ("rad", "flight-path angle of the branch before the jump, sin(gamma) = (dh/dE) P / V"),
+    "jump_gamma1": ("rad", "flight-path angle of the branch before the jump, sin(gamma) = (dh/dE) P / V "
+                           "(NaN where that exceeds 1: the path is steeper than vertical)"),
     "jump_gamma2": ("rad", "flight-path angle of the branch after the jump"),
     "jump_P_over_Phi1": ("m kg-1", "objective of the branch before the jump at E bar (P/Phi, or P for time)"),
     "jump_P_over_Phi2": ("m kg-1", "objective of the branch after the jump at E bar"),
@@ -65,7 +67,7 @@ TRANSITION_VARIABLES = {
     "gamma_bar": ("rad", "flight-path angle flown at E bar (full equations)"),
     "h_bar": ("m", "altitude flown at E bar"),
     "depart_E": ("m", "departure energy: the first arc from here crosses E bar at V_bar"),
-    "rejoin_E": ("m", "energy where the second arc's path angle rises through the joined branch's"),
+    "rejoin_E": ("m", "energy where the second arc's path angle crosses the joined branch's (may be below E bar)"),
     "rejoin_dh": ("m", "altitude above the joined branch at rejoin (left to the tracking law)"),
     "rejoin_dgamma": ("rad", "path angle minus the joined branch's at rejoin"),
     "transition_time": ("s", "time from departure to rejoin"),
@@ -74,7 +76,15 @@ TRANSITION_VARIABLES = {
     "excess_time": ("s", "transition time minus the energy-state path's over the same energies (instant jump)"),
     "excess_fuel": ("kg", "transition fuel minus the energy-state path's over the same energies"),
     "excess_cost": ("kg", "transition cost minus the energy-state path's (s for the time objective)"),
+    "transition_q_peak": ("Pa", "largest dynamic pressure flown from departure to rejoin"),
+    "transition_alpha_peak": ("rad", "largest |angle of attack| flown from departure to rejoin"),
+    "transition_n_low": ("1", "smallest load factor (L + T_gamma)/(m g) flown from departure to rejoin"),
+    "transition_n_high": ("1", "largest load factor flown from departure to rejoin"),
 }
+
+#: Table variable -> key of :func:`~eclimb.pipeline.transitions.column_transitions`' result.
+_TRANSITION_KEYS = {"transition_n1": "n1", "transition_n2": "n2", "transition_q_peak": "q_peak",
+                    "transition_alpha_peak": "alpha_peak", "transition_n_low": "n_low", "transition_n_high": "n_high"}
 
 
 def default_build(vehicle: Vehicle) -> dict:
@@ -112,7 +122,44 @@ def _mass_column(pb: Problem, energy: np.ndarray, mass: float, Ks: np.ndarray, s
     h = np.where(valid, vals["h"].transpose(0, 2, 1), np.nan)
     col, cell = find_jump_cells(h, valid)
     jumps = refine_jumps(pb, energy, col, cell, np.full(Ks.size, mass), Ks, vals["V"].transpose(0, 2, 1), settings)
-    # every jump flown with every (n1, n2) pair, all K columns of this mass at once
+    return vals, jumps, mass_transitions(pb, energy, vals, jumps, Ks, mass)
+
+
+def table_column_inputs(table: xr.Dataset, j: int) -> tuple[dict, Jumps]:
+    """One mass of a built table as :func:`mass_transitions` takes it: the branch
+    variables ``(n_e, nK, 2)`` and the mass's jumps (``column`` indexes K)."""
+    c = table.isel(mass=j)
+    vals = {k: c[k].transpose("energy", "K", "branch").values for k in BRANCH_VARIABLES}
+    slot, col = np.nonzero(np.isfinite(c.jump_E.transpose("jump", "K").values))
+    f = {k: c[f"jump_{k}"].transpose("jump", "K").values[slot, col] for k in (
+        "E", "V1", "V2", "h1", "h2", "gamma1", "gamma2", "P_over_Phi1", "P_over_Phi2", "kind", "constraint1",
+        "constraint2")}
+    return vals, Jumps(col, f["E"], f["V1"], f["V2"], f["h1"], f["h2"], f["gamma1"], f["gamma2"], f["P_over_Phi1"],
+                       f["P_over_Phi2"], f["kind"], f["constraint1"], f["constraint2"])
+
+
+def mass_transitions(pb: Problem, energy: np.ndarray, vals: dict, jumps: Jumps, Ks: np.ndarray, mass: float) -> dict:
+    """Every jump of one mass flown with every (n1, n2) pair, all its K columns at once.
+
+    Parameters
+    ----------
+    pb : Problem
+    energy : ndarray, shape (n_e,)
+        The energy grid. [m]
+    vals : dict
+        Branch variables of the mass, arrays (n_e, nK, 2).
+    jumps : Jumps
+        The mass's refined jumps (``column`` indexes ``Ks``).
+    Ks : ndarray, shape (nK,)
+        [kg m-3]
+    mass : float
+        [kg]
+
+    Returns
+    -------
+    dict
+        :func:`~eclimb.pipeline.transitions.column_transitions`' arrays, in the order of ``jumps``.
+    """
     order = np.lexsort((jumps.E, jumps.column))
     k_of = jumps.column[order]
     E_sorted = jumps.E[order]
@@ -125,8 +172,7 @@ def _mass_column(pb: Problem, energy: np.ndarray, mass: float, Ks: np.ndarray, s
     # back to the order of `jumps`
     inverse = np.empty_like(order)
     inverse[order] = np.arange(order.size)
-    trans = {name: v[inverse] for name, v in trans.items()}
-    return vals, jumps, trans
+    return {name: v[inverse] for name, v in trans.items()}
 
 
 def _earth(flat_earth, latitude, azimuth, defaults) -> dict:
@@ -306,6 +352,7 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
     jshape = (n_slots, masses.size, Ks.size)
     jdata = {name: np.full(jshape, np.nan) for name in JUMP_VARIABLES}
     jkind = np.zeros(jshape, dtype=np.int8)
+    jcon = np.zeros((2,) + jshape, dtype=np.int8)
     jcount = np.zeros((masses.size, Ks.size), dtype=np.int32)
     tshape = (n_slots, len(DIVE_N1), len(DIVE_N2), masses.size, Ks.size)
     tdata = {name: np.full(tshape, np.nan) for name in TRANSITION_VARIABLES}
@@ -316,8 +363,9 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
             for name, field in names.items():
                 jdata[name][slot, j, k] = getattr(jumps, field)[i]
             jkind[slot, j, k] = jumps.kind[i]
+            jcon[:, slot, j, k] = jumps.constraint1[i], jumps.constraint2[i]
             for name in TRANSITION_VARIABLES:
-                key = {"transition_n1": "n1", "transition_n2": "n2"}.get(name, name)
+                key = _TRANSITION_KEYS.get(name, name)
                 tdata[name][slot, :, :, j, k] = trans[key][i]
             tstatus[slot, :, :, j, k] = trans["status"][i]
     dims = ("branch", "energy", "mass", "K")
@@ -331,6 +379,11 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
     out["jump_kind"] = (jdims, jkind, {"long_name": "kind of jump (0: no jump in this slot)",
                                        "flag_values": np.arange(len(JUMP_KINDS), dtype=np.int8),
                                        "flag_meanings": " ".join(JUMP_KINDS)})
+    for b, when in ((0, "before"), (1, "after")):
+        out[f"jump_constraint{b + 1}"] = (jdims, jcon[b], {
+            "long_name": f"edge of the feasible set the branch {when} the jump sits on at E bar (its speed is "
+                         "the constraint speed there)",
+            "flag_values": np.arange(len(CONSTRAINTS), dtype=np.int8), "flag_meanings": " ".join(CONSTRAINTS)})
     out["jump_count"] = (("mass", "K"), jcount, {"long_name": "number of jumps at this mass and K"})
     tdims = ("jump", "n1", "n2", "mass", "K")
     for name, (units, long_name) in TRANSITION_VARIABLES.items():

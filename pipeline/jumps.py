@@ -171,8 +171,10 @@ def refine_jumps(pb: Problem, energy: np.ndarray, column: np.ndarray, cell: np.n
     hB_next = branch_values(pb, EB + dE, m, k, mxB_next, settings)["h"][:, 0]
     h1, h2 = vA["h"][:, 0], vB["h"][:, 0]
     V1, V2 = mxA.V[:, 0], mxB.V[:, 0]
-    s1 = np.clip((h1 - hA_prev) / dE * vA["P"][:, 0] / V1, -1.0, 1.0)
-    s2 = np.clip((hB_next - h2) / dE * vB["P"][:, 0] / V2, -1.0, 1.0)
+    s1 = (h1 - hA_prev) / dE * vA["P"][:, 0] / V1
+    s2 = (hB_next - h2) / dE * vB["P"][:, 0] / V2
+    # |sin γ| > 1: the branch's path is steeper than vertical, γ does not exist (NaN)
+    s1, s2 = (np.where(np.abs(s) <= 1.0, s, np.nan) for s in (s1, s2))
     kind = np.where(h1 > h2, 1, 2).astype(np.int8)
     return Jumps(column, Ebar, V1, V2, h1, h2, np.arcsin(s1), np.arcsin(s2), mxA.J[:, 0], mxB.J[:, 0], kind,
                  vA["constraint"][:, 0], vB["constraint"][:, 0])

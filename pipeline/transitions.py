@@ -45,11 +45,15 @@ class ArcResult(NamedTuple):
     volume: np.ndarray  #: fuel volume burned [m3]
     E: np.ndarray  #: energy height [m]
     alpha_max: np.ndarray  #: largest |α| flown [rad]
+    q_max: np.ndarray  #: largest dynamic pressure flown [Pa]
+    n_low: np.ndarray  #: smallest load factor flown, (L + T_γ)/(m g) from the forces [1]
+    n_high: np.ndarray  #: largest load factor flown [1]
     status: np.ndarray  #: ARC_STATUS code
 
 
 def _rates(pb: Problem, y, n, pi_a, pi_r):
-    """d/dt of (h, V, γ, m, t, fuel, volume) with α such that L + T_γ = n m g."""
+    """d/dt of (h, V, γ, m, t, fuel, volume) with α such that L + T_γ = n m g; also whether
+    α was found, α, and the forces."""
     h, V, gamma, m = y[0], y[1], y[2], y[3]
     alpha = solve_alpha(pb, h, V, m, pi_a, pi_r, load_factor=n)
     ok = np.isfinite(alpha)
@@ -66,15 +70,16 @@ def _rates(pb: Problem, y, n, pi_a, pi_r):
     out[4] = 1.0
     out[5] = beta
     out[6] = f.beta_a / pb.model.ab_density + f.beta_r / pb.model.rk_density
-    return out, ok, a
+    return out, ok, a, f
 
 
 def _step(pb, y, dt, n, pa, pr):
-    k1, ok1, a1 = _rates(pb, y, n, pa, pr)
-    k2, ok2, _ = _rates(pb, y + 0.5 * dt * k1, n, pa, pr)
-    k3, ok3, _ = _rates(pb, y + 0.5 * dt * k2, n, pa, pr)
-    k4, ok4, _ = _rates(pb, y + dt * k3, n, pa, pr)
-    return y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), ok1 & ok2 & ok3 & ok4, a1
+    """One RK4 step; whether α was found at every stage, and α and the forces at its start."""
+    k1, ok1, a1, f1 = _rates(pb, y, n, pa, pr)
+    k2, ok2, _, _ = _rates(pb, y + 0.5 * dt * k1, n, pa, pr)
+    k3, ok3, _, _ = _rates(pb, y + 0.5 * dt * k2, n, pa, pr)
+    k4, ok4, _, _ = _rates(pb, y + dt * k3, n, pa, pr)
+    return y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), ok1 & ok2 & ok3 & ok4, a1, f1
 
 
 def _lane_interp(nodes, lanes, E):
@@ -105,8 +110,9 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_ga
     stop_E : ndarray, shape (L,), optional
         Stop where the energy reaches this value (the event). [m]
     stop_gamma : (ndarray, ndarray), optional
-        ``(energy (n_e,), gamma (L, n_e))``: stop where γ rises through the path angle
-        interpolated in E from each lane's nodes (the rejoin of a branch). [m, rad]
+        ``(energy (n_e,), gamma (L, n_e))``: stop where γ crosses the path angle
+        interpolated in E from each lane's nodes (the rejoin of a branch: rising through
+        it after a dive, falling through it after a climb). [m, rad]
     dt : float
         Step. [s]
     t_max : float
@@ -115,19 +121,29 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_ga
     Returns
     -------
     ArcResult
+        The state where each arc stopped, and the largest |α| and dynamic pressure and
+        the range of the load factor along it (at the start of every step and at the end).
     """
     L = h.shape[0]
     y = np.zeros((3 + 1 + len(_EXTRA), L))
     y[0], y[1], y[2], y[3] = h, V, gamma, m
     status = np.full(L, -1, dtype=np.int8)
-    alpha_max = np.zeros(L)
+    alpha_max, q_max = np.zeros(L), np.zeros(L)
+    n_low, n_high = np.full(L, np.inf), np.full(L, -np.inf)
+
+    def record(lanes, ok, a, f):
+        alpha_max[lanes] = np.maximum(alpha_max[lanes], np.where(ok, np.abs(a), 0.0))
+        q_max[lanes] = np.maximum(q_max[lanes], f.q)
+        n_low[lanes] = np.minimum(n_low[lanes], np.where(ok, f.load_factor, np.inf))
+        n_high[lanes] = np.maximum(n_high[lanes], np.where(ok, f.load_factor, -np.inf))
+
     active = np.arange(L)
     for _ in range(int(np.ceil(t_max / dt))):
         if active.size == 0:
             break
         ya = y[:, active]
-        new, ok, a = _step(pb, ya, dt, n[active], pi_a[active], pi_r[active])
-        alpha_max[active] = np.maximum(alpha_max[active], np.abs(a))
+        new, ok, a, f = _step(pb, ya, dt, n[active], pi_a[active], pi_r[active])
+        record(active, ok, a, f)
         E_old = _energy(pb, ya[0], ya[1])
         E_new = _energy(pb, new[0], new[1])
         frac = np.full(active.size, np.nan)
@@ -138,12 +154,14 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_ga
         if stop_gamma is not None:
             d_old = ya[2] - _lane_interp(stop_gamma, active, E_old)
             d_new = new[2] - _lane_interp(stop_gamma, active, E_new)
-            hit = (d_old < 0.0) & (d_new >= 0.0)
+            # through it in either sense: rising after a dive's pull-up, falling after a
+            # climb's push-over (each arc starts on its own side of the branch's angle)
+            hit = ((d_old < 0.0) & (d_new >= 0.0)) | ((d_old > 0.0) & (d_new <= 0.0))
             frac = np.where(hit & np.isnan(frac), -d_old / (d_new - d_old), frac)
         done = np.isfinite(frac)
         if done.any():  # land on the event with one partial step from the last state
             idx = np.flatnonzero(done)
-            part, ok_p, _ = _step(pb, ya[:, idx], dt * frac[idx], n[active[idx]], pi_a[active[idx]],
+            part, ok_p, _, _ = _step(pb, ya[:, idx], dt * frac[idx], n[active[idx]], pi_a[active[idx]],
                                   pi_r[active[idx]])
             new[:, idx] = part
             ok[idx] &= ok_p
@@ -155,8 +173,10 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_ga
         status[active[ground & ~done]] = 3
         active = active[~(done | failed | ground)]
     status[active] = 2
+    _, ok, a, f = _rates(pb, y, n, pi_a, pi_r)
+    record(np.arange(L), ok, a, f)
     E = _energy(pb, y[0], y[1])
-    return ArcResult(y[0], y[1], y[2], y[3], y[4], y[5], y[6], E, alpha_max, status)
+    return ArcResult(y[0], y[1], y[2], y[3], y[4], y[5], y[6], E, alpha_max, q_max, n_low, n_high, status)
 
 
 def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, trials=(0.003, 0.01, 0.02, 0.04,
@@ -283,7 +303,7 @@ def node_branch_state(pb: Problem, energy: np.ndarray, nodes: dict, mass: np.nda
 
 #: Transition status codes (the table's ``transition_status``).
 TRANSITION_STATUS = ("ok", "no_departure", "alpha_limit", "no_rejoin", "ground", "load_factor_limit",
-                     "jump_unresolved")
+                     "jump_unresolved", "dynamic_pressure_limit", "steep_path")
 
 #: Default load-factor grids: a dive flies (n1, n2) from these; a climb the swapped pair.
 DIVE_N1 = (0.3, 0.5, 0.7)
@@ -356,7 +376,9 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
         Arrays of shape (J, len(n1_grid), len(n2_grid)): ``n1``, ``n2`` (flown), ``V_bar``,
         ``gamma_bar``, ``h_bar`` (flown at Ē), ``depart_E``, ``rejoin_E``, ``rejoin_dh``,
         ``rejoin_dgamma``, ``transition_time``, ``transition_fuel``, ``transition_cost``,
-        ``excess_time``, ``excess_fuel``, ``excess_cost``, ``status``.
+        ``excess_time``, ``excess_fuel``, ``excess_cost``, ``q_peak``, ``alpha_peak`` (the
+        largest dynamic pressure and |α| along both arcs), ``n_low``, ``n_high`` (the range
+        of the load factor flown) and ``status`` (:data:`TRANSITION_STATUS`).
     """
     from eclimb.runtime.transition import transition_speed
 
@@ -371,7 +393,8 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
     n2 = np.where(dive, p2, p1)
     out = {name: np.full(jj.size, np.nan) for name in (
         "V_bar", "gamma_bar", "h_bar", "depart_E", "rejoin_E", "rejoin_dh", "rejoin_dgamma", "transition_time",
-        "transition_fuel", "transition_cost", "excess_time", "excess_fuel", "excess_cost")}
+        "transition_fuel", "transition_cost", "excess_time", "excess_fuel", "excess_cost", "q_peak", "alpha_peak",
+        "n_low", "n_high")}
     status = np.zeros(jj.size, dtype=np.int8)
     out["n1"], out["n2"] = n1, n2
     if J == 0:
@@ -382,10 +405,14 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
         (n2 >= pb.model.load_factor_min) & (n2 <= pb.model.load_factor_max)
     status[~lim] = TRANSITION_STATUS.index("load_factor_limit")
     # a jump whose branches were not both found at Ē (its refinement lost one) is not flown
-    resolved = np.isfinite(jumps["V1"]) & np.isfinite(jumps["V2"]) & np.isfinite(jumps["gamma1"]) & \
-        np.isfinite(jumps["gamma2"]) & np.isfinite(jumps["h1"]) & np.isfinite(jumps["h2"])
+    resolved = np.isfinite(jumps["V1"]) & np.isfinite(jumps["V2"]) & np.isfinite(jumps["h1"]) & \
+        np.isfinite(jumps["h2"])
+    # nor one where a branch's path would climb or dive faster than vertically (|sin γ| > 1:
+    # the energy-state model does not hold there, nor Eq. 19 with it)
+    steep = resolved & ~(np.isfinite(jumps["gamma1"]) & np.isfinite(jumps["gamma2"]))
     status[~resolved[jj]] = TRANSITION_STATUS.index("jump_unresolved")
-    lim &= resolved[jj]
+    status[steep[jj]] = TRANSITION_STATUS.index("steep_path")
+    lim &= resolved[jj] & ~steep[jj]
     Ebar = jumps["E"][jj]
     # R' and g at the transition: the mean altitude of the two branches at Ē
     radius = None if pb.flat_earth else pb.radius + 0.5 * (jumps["h1"][jj] + jumps["h2"][jj])
@@ -419,7 +446,7 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
             l1 = lanes1[ok1]
             a1 = ArcResult(*(x[ok1] for x in arc1))
             out["gamma_bar"][l1], out["h_bar"][l1] = a1.gamma, a1.h
-            # arc 2 with the joined branch's throttles at Ē, until γ rises through its path angle
+            # arc 2 with the joined branch's throttles at Ē, until γ crosses its path angle
             pa = _lane_interp((energy, B["pi_a"]), l1, Ebar[l1] * (1 + 1e-9))
             pr = _lane_interp((energy, B["pi_r"]), l1, Ebar[l1] * (1 + 1e-9))
             pa, pr = np.round(pa), np.round(pr)
@@ -430,6 +457,14 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
             l2 = l1[ok2]
             a2 = ArcResult(*(x[ok2] for x in arc2))
             a1 = ArcResult(*(x[ok2] for x in a1))
+            # the envelope along both arcs: q ≤ q_max (METHOD §6, applies always); the
+            # load factor flown, which α holds at n1 and n2 wherever the arc was not stopped
+            out["q_peak"][l2] = np.maximum(a1.q_max, a2.q_max)
+            out["alpha_peak"][l2] = np.maximum(a1.alpha_max, a2.alpha_max)
+            out["n_low"][l2] = np.minimum(a1.n_low, a2.n_low)
+            out["n_high"][l2] = np.maximum(a1.n_high, a2.n_high)
+            status[l2[out["q_peak"][l2] > pb.model.q_max * (1.0 + 1e-9)]] = \
+                TRANSITION_STATUS.index("dynamic_pressure_limit")
             out["depart_E"][l2] = E_d[l2]
             out["rejoin_E"][l2] = a2.E
             out["rejoin_dh"][l2] = a2.h - _lane_interp((energy, B["h"]), l2, a2.E)

@@ -137,20 +137,47 @@ def test_ssto_dive_transitions_are_reported_honestly():
     print(f"  best pair {best}")
 
 
-def test_a_climb_transition_is_flown_in_the_ssto_table():
-    """The n1 > 1 > n2 path: some of the ssto's small high-K climbs fly (the table's own
-    example of a climb transition)."""
+def test_the_ssto_climbs_say_why_they_are_not_flown():
+    """The ssto's climbs: the small high-K ones near Mach 1.7 leave a branch that climbs at
+    23-26 deg (Eq. 19 rests on small angles; METHOD §8 names this as the usual cause of no
+    departure), the one that does fly overshoots q_max, and the 1373 km climb off the
+    heating limit finds no departure. Each says so; none carries a number."""
+    from eclimb.pipeline.transitions import TRANSITION_STATUS
+
     t = eclimb.open_table("ssto")
-    climb = (t.jump_kind.values == 2)[:, None, None]  # (jump, 1, 1, mass, K)
-    ok = (t.transition_status.values == 0) & climb
-    assert ok.any(), "no climb transition flies in the shipped ssto table"
-    n1 = t.transition_n1.values[ok]
-    n2 = t.transition_n2.values[ok]
-    assert np.all((n1 > 1.0) & (n2 < 1.0))
-    E_bar = np.broadcast_to(t.jump_E.values[:, None, None], ok.shape)[ok]
-    assert np.all(t.depart_E.values[ok] < E_bar)
-    h1 = np.broadcast_to(t.jump_h1.values[:, None, None], ok.shape)[ok]
-    h2 = np.broadcast_to(t.jump_h2.values[:, None, None], ok.shape)[ok]
-    assert np.all(h1 < h2)  # a climb
-    assert np.all(np.isfinite(t.excess_cost.values[ok]))
-    print(f"\n{ok.sum()} climb transitions fly; n1 {sorted(set(n1))}, n2 {sorted(set(n2))}")
+    climb = np.broadcast_to((t.jump_kind.values == 2)[:, None, None], t.transition_status.shape)
+    st = t.transition_status.values[climb]
+    assert st.size > 0
+    assert not np.any(st == 0)
+    assert set(TRANSITION_STATUS[c] for c in np.unique(st)) <= {"no_departure", "dynamic_pressure_limit",
+                                                              "alpha_limit"}
+    assert np.all(np.isnan(t.depart_E.values[climb]))
+    steep = t.jump_gamma1.values[(t.jump_kind.values == 2) & (t.jump_E.values < 1e5)]
+    assert np.all(steep > np.radians(20.0))
+    print("\nssto climbs, status counts: " + ", ".join(
+        f"{TRANSITION_STATUS[c]} {n}" for c, n in zip(*np.unique(st, return_counts=True))))
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_stored_transition_stays_inside_the_envelope(name):
+    """Along every transition the table stores (departure to rejoin, both arcs), the load
+    factor flown, (L + T_γ)/(m g) from the forces, is the commanded n1 or n2 and inside the
+    vehicle's limits; |α| and the dynamic pressure stay inside theirs. Failed pairs hold
+    no numbers."""
+    t = eclimb.open_table(name)
+    v = eclimb.load_vehicle(name)
+    st = t.transition_status.values
+    ok = st == 0
+    assert ok.any()
+    n1, n2 = t.transition_n1.values[ok], t.transition_n2.values[ok]
+    lo, hi = t.transition_n_low.values[ok], t.transition_n_high.values[ok]
+    np.testing.assert_allclose(lo, np.minimum(n1, n2), atol=1e-6)
+    np.testing.assert_allclose(hi, np.maximum(n1, n2), atol=1e-6)
+    assert np.all(lo >= v.model.load_factor_min - 1e-6) and np.all(hi <= v.model.load_factor_max + 1e-6)
+    assert np.all(t.transition_alpha_peak.values[ok] <= max(abs(v.model.alpha_min), abs(v.model.alpha_max)) + 1e-9)
+    assert np.all(t.transition_q_peak.values[ok] <= v.model.q_max)
+    for var in ("transition_n_low", "transition_q_peak", "depart_E", "excess_cost"):
+        assert np.all(np.isnan(t[var].values[~ok])), var
+    print(f"\n{name}: {ok.sum()} transitions flown; load factor {lo.min():.2f}..{hi.max():.2f}, "
+          f"|alpha| <= {np.degrees(t.transition_alpha_peak.values[ok].max()):.1f} deg, "
+          f"q <= {t.transition_q_peak.values[ok].max() / 1e3:.1f} kPa")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -104,3 +106,119 @@ def test_table_transitions_of_the_f4_dive(f4_table):
     print("\nF-4 dive, excess time [s] over the instantaneous jump (n1 rows 0.3/0.5/0.7, n2 columns 1.5/2.0/2.5):")
     for j, m in enumerate(t.mass.values):
         print(f"  {m:.0f} kg: {np.round(t.excess_time.values[0, :, :, j, 0], 2).tolist()}, best ({best[0][j]}, {best[1][j]})")
+
+
+PSF = 47.880258  # [Pa]
+
+
+@pytest.fixture(scope="module")
+def ssto_q1000_dive(tmp_path_factory, atmosphere):
+    """The ssto with q_max lowered from 2000 to 1000 psf, so that its transonic dive lands
+    on the q_max boundary (as the paper's 2000 psf limit catches its own dive, Fig. 10;
+    the ssto's own dive lands at about 61 kPa, inside its 95.8 kPa limit). One column,
+    190 t, K = 0, around the dive; with the shipped table's column beside it."""
+    import re
+
+    from eclimb.pipeline.build import build_table
+
+    ssto = eclimb.load_vehicle("ssto")
+    text = Path(ssto.source).read_text()
+    text, count = re.subn(r"^q_max = \{ value = [0-9.]+", f"q_max = {{ value = {1000 * PSF}", text, flags=re.M)
+    assert count == 1
+    path = tmp_path_factory.mktemp("vehicle") / "ssto_q1000.toml"
+    path.write_text(text)
+    variant = eclimb.load_vehicle(path)
+    table = build_table(variant, energy="9000:16000:29", mass="190000", K="0", local_scheduler="synchronous",
+                        progress=False)
+    shipped = eclimb.open_table("ssto").sel(mass=190000.0, K=0.0)
+    return variant, table.isel(mass=0, K=0), shipped
+
+
+def test_a_dive_onto_q_max_uses_the_constraint_speed(ssto_q1000_dive, atmosphere):
+    """METHOD §7 / paper Fig. 10: V2 is the speed where Ē meets the constraint; a lower V2
+    lowers V̄ and raises the transition path; the flown transition stays inside q_max and
+    levels out above the constraint, the offset left to the tracking law."""
+    from eclimb.pipeline.energy_state import CONSTRAINTS
+
+    v, t, shipped = ssto_q1000_dive
+    slot = 0
+    assert int(t.jump_kind[slot]) == 1
+    assert CONSTRAINTS[int(t.jump_constraint1[slot])] == "none"
+    assert CONSTRAINTS[int(t.jump_constraint2[slot])] == "q_max"
+    # V2 is the q_max speed at (Ē, h2)
+    rho = atmosphere(float(t.jump_h2[slot])).density
+    q2 = 0.5 * rho * float(t.jump_V2[slot]) ** 2
+    assert q2 == pytest.approx(1000 * PSF, rel=1e-3)
+    # against the unconstrained dive of the shipped table at the same mass
+    s0 = int(np.nanargmin(np.where(shipped.jump_kind.values == 1, shipped.jump_E.values, np.nan)))
+    assert float(t.jump_V2[slot]) < float(shipped.jump_V2[s0]) - 10.0
+    st = t.transition_status.values[slot]
+    ok = (st == 0) & (shipped.transition_status.values[s0] == 0)
+    assert ok.sum() >= 2
+    assert np.all(t.V_bar.values[slot][ok] < shipped.V_bar.values[s0][ok])
+    assert np.all(t.h_bar.values[slot][ok] > shipped.h_bar.values[s0][ok])
+    # inside the limit all the way, and above the constraint at rejoin
+    fly = st == 0
+    assert np.all(t.transition_q_peak.values[slot][fly] <= 1000 * PSF)
+    assert np.all(t.rejoin_dh.values[slot][fly] > 0.0)
+    print(f"\nssto, q_max 1000 psf, 190 t: E bar {float(t.jump_E[slot]):.0f} m, V2 {float(t.jump_V2[slot]):.1f} m/s "
+          f"on q_max (unconstrained {float(shipped.jump_V2[s0]):.1f} m/s)")
+    for a, n1 in enumerate(t.n1.values):
+        for b, n2 in enumerate(t.n2.values):
+            if fly[a, b]:
+                print(f"  ({n1:.1f}, {n2:.1f}): V bar {float(t.V_bar[slot, a, b]):.1f} m/s "
+                      f"(unconstrained {float(shipped.V_bar[s0, a, b]):.1f}), h bar {float(t.h_bar[slot, a, b]):.0f} m, "
+                      f"peak q {float(t.transition_q_peak[slot, a, b]) / 1e3:.1f} kPa, rejoin "
+                      f"{float(t.rejoin_dh[slot, a, b]):.0f} m above the constraint")
+
+
+def test_a_path_steeper_than_vertical_is_a_status():
+    """The ssto's minimum-time climb (both engines, T/W about 1.7 at 190 t): before its
+    transonic dive the energy-state path rises at constant Mach faster than the vehicle
+    could fly vertically (sin γ = (dh/dE) P / V > 1). γ1 is NaN, not clipped to 90°, and
+    the transition says why it was not flown."""
+    from eclimb.pipeline.build import build_table
+    from eclimb.pipeline.transitions import TRANSITION_STATUS
+
+    t = build_table("ssto", objective="time", energy="6500:8500:9", mass="190000", K="0",
+                    local_scheduler="synchronous", progress=False).isel(mass=0, K=0)
+    assert np.isfinite(t.jump_E.values[0])
+    assert np.isnan(t.jump_gamma1.values[0])
+    assert np.all(t.transition_status.values[0] == TRANSITION_STATUS.index("steep_path"))
+    assert np.all(np.isnan(t.depart_E.values[0]))
+
+
+def test_a_climb_transition_flies_n1_above_one_then_n2_below():
+    """The n1 > 1 > n2 path, on a climb of the shipped ssto table (slot 10 at 168.9 t,
+    K = 100: 6.66 -> 8.53 km near Mach 1.7) with the q_max limit lifted, since the
+    transition overshoots it (the table flags it dynamic_pressure_limit): the pull-up
+    departs below Ē, crosses Ē climbing, and the push-over rejoins where γ falls through
+    the upper branch's path angle."""
+    from eclimb.pipeline.build import mass_transitions, table_column_inputs
+    from eclimb.pipeline.transitions import TRANSITION_STATUS
+
+    table = eclimb.open_table("ssto")
+    v = eclimb.load_vehicle("ssto")
+    j, k = 5, 10
+    vals, jumps = table_column_inputs(table, j)
+    sel = np.flatnonzero((jumps.column == k) & (jumps.kind == 2) & (jumps.E < 1e5))
+    slot_E = float(table.jump_E.values[10, j, k])
+    assert np.isclose(jumps.E[sel], slot_E).any()
+    pb = make_problem(v, objective="fuel", omega_gamma=float(table.attrs["omega_gamma"]))
+    assert table.transition_status.values[10, :, :, j, k].tolist().count([7, 7, 7]) >= 0
+    shipped = table.transition_status.values[10, :, :, j, k]
+    assert (shipped == TRANSITION_STATUS.index("dynamic_pressure_limit")).any()
+    lifted = pb._replace(model=pb.model._replace(q_max=np.inf))
+    Ks = table.K.values
+    r = mass_transitions(lifted, table.energy.values, vals, jumps, Ks, float(table.mass[j]))
+    i = int(sel[np.argmin(np.abs(jumps.E[sel] - slot_E))])
+    ok = r["status"][i] == 0
+    assert ok.sum() >= 3
+    assert np.all(r["n1"][i][ok] > 1.0) and np.all(r["n2"][i][ok] < 1.0)
+    assert np.all(r["depart_E"][i][ok] < slot_E)
+    assert np.all(r["gamma_bar"][i][ok] > 0.0)  # climbing through Ē
+    assert np.all(r["rejoin_E"][i][ok] > slot_E)
+    # flown over the limit: the table's flag was right
+    assert np.all(r["q_peak"][i][ok] > v.model.q_max)
+    print(f"\nssto climb at E bar {slot_E:.0f} m, q_max lifted: excess fuel [kg] "
+          f"{np.round(r['excess_fuel'][i], 1).tolist()}; peak q {np.nanmax(r['q_peak'][i]) / 1e3:.0f} kPa")
