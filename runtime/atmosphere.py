@@ -28,6 +28,7 @@ M(z) (from its number density), which equals the standard's value at 86 km.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -129,13 +130,19 @@ class Atmosphere:
         Returns
         -------
         Atmosphere
+            Tabulated once per (top, step) and process (tabulating takes tens of
+            milliseconds); the arrays are read-only, so the copies handed out are shared.
         """
-        import ussa1976  # imported here: only the tabulation needs it
-
         if not (np.isfinite(top) and 1000.0 <= top <= 1_000_000.0):
             raise ValueError(f"top={top!r} m is outside the allowed range [1000, 1e6] m")
         if not (np.isfinite(step) and 0.0 < step <= 1000.0):
             raise ValueError(f"step={step!r} m must be in (0, 1000] m")
+        return _us76(cls, float(top), float(step))
+
+    @classmethod
+    def _tabulate_us76(cls, top: float, step: float) -> "Atmosphere":
+        import ussa1976  # imported here: only the tabulation needs it
+
         n = int(round(top / step))
         z = np.linspace(0.0, n * step, n + 1)
         ds = ussa1976.compute(z=z, variables=["t", "p", "rho", "n_tot", "cs"])
@@ -146,7 +153,10 @@ class Atmosphere:
         a = np.sqrt(AIR_HEAT_CAPACITY_RATIO * US76_GAS_CONSTANT * t / molar_mass)
         cs = ds["cs"].values.astype(np.float64)
         a = np.where(np.isfinite(cs), cs, a)
-        table = AtmosphereTable(0.0, float(step), np.log(p), np.log(rho), t, a)
+        columns = [np.log(p), np.log(rho), t, a]
+        for c in columns:
+            c.setflags(write=False)
+        table = AtmosphereTable(0.0, float(step), *columns)
         return cls(f"US Standard Atmosphere 1976 (ussa1976), 0-{n * step:g} m every {step:g} m", table)
 
     @classmethod
@@ -158,8 +168,10 @@ class Atmosphere:
         """
         z = np.array([0.0, 1.0e6])
         # exp(-1000) underflows to exactly 0.0, while the logs stay finite.
-        lp = np.full(2, -1000.0)
-        table = AtmosphereTable(0.0, 1.0e6, lp, lp.copy(), np.ones_like(z), np.ones_like(z))
+        columns = [np.full(2, -1000.0), np.full(2, -1000.0), np.ones_like(z), np.ones_like(z)]
+        for c in columns:  # read-only as us76's (one array type for numba)
+            c.setflags(write=False)
+        table = AtmosphereTable(0.0, 1.0e6, *columns)
         return cls("vacuum", table)
 
     def __call__(self, h) -> AtmosphereState:
@@ -170,3 +182,8 @@ class Atmosphere:
     def top(self) -> float:
         """Top of the tabulated range [m]."""
         return self.table.h0 + self.table.dh * (self.table.temperature.shape[0] - 1)
+
+
+@functools.lru_cache(maxsize=8)
+def _us76(cls, top: float, step: float) -> Atmosphere:
+    return cls._tabulate_us76(top, step)
