@@ -327,7 +327,28 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
     config = {"vehicle": v.name, "vehicle_source": v.source, "objective": objective, "energy": e_text,
               "mass": m_text, "K": K_text, "quick": bool(quick), "earth": earth, "settings": s,
               "atmosphere": "US 1976 (ussa1976), 25 m grid to 150 km"}
-    return _assemble(v, objective, earth, energies, masses, Ks, results, config)
+    ds = _assemble(v, objective, earth, energies, masses, Ks, results, config)
+    return _add_transition_choice(ds)
+
+
+#: Variables of :func:`~eclimb.runtime.flight.transition_choice`: units and long name.
+CHOICE_VARIABLES = {
+    "track_cost": ("kg", "cost from choice_E0 to choice_E1 tracking h* straight through the jump with the runtime's "
+                         "law (s for the time objective)"),
+    "pair_cost": ("kg", "the same flying the best pair's transition (the runtime flies it where this is less)"),
+    "choice_E0": ("m", "energy where both flights of the comparison start, on the path"),
+    "choice_E1": ("m", "energy where both stop"),
+}
+
+
+def _add_transition_choice(ds: xr.Dataset) -> xr.Dataset:
+    """Each jump flown through by the runtime both ways: the lookup of transitions="auto"."""
+    from eclimb.runtime.flight import transition_choice
+
+    choice = transition_choice(ds)
+    for name, (units, long_name) in CHOICE_VARIABLES.items():
+        ds[name] = (("jump", "mass", "K"), choice[name], {"units": units, "long_name": long_name})
+    return ds
 
 
 def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.Dataset:

@@ -26,7 +26,8 @@ TABLE_FORMAT = 1
 REQUIRED_VARIABLES = ("V", "h", "mach", "alpha", "pi_a", "pi_r", "T_V", "D", "P", "Phi", "P_over_Phi", "q",
                       "constraint", "valid", "jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2", "jump_gamma1",
                       "jump_gamma2", "jump_kind", "jump_count", "fuel_flow", "V_bar", "depart_E", "rejoin_E",
-                      "transition_status", "best_n1", "best_n2")
+                      "transition_status", "best_n1", "best_n2", "transition_n1", "transition_n2", "track_cost",
+                      "pair_cost")
 #: Variables that label a discrete choice: taken from the nearest node, never interpolated.
 LABELS = ("pi_a", "pi_r", "constraint", "valid")
 

@@ -181,3 +181,26 @@ def test_every_stored_transition_stays_inside_the_envelope(name):
     print(f"\n{name}: {ok.sum()} transitions flown; load factor {lo.min():.2f}..{hi.max():.2f}, "
           f"|alpha| <= {np.degrees(t.transition_alpha_peak.values[ok].max()):.1f} deg, "
           f"q <= {t.transition_q_peak.values[ok].max() / 1e3:.1f} kPa")
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_the_auto_choice_is_what_the_runtime_flies_today(name):
+    """track_cost / pair_cost (the lookup behind transitions="auto") are today's runtime
+    law flown through each jump both ways; where a pair flies, flying it beat tracking
+    through on both vehicles almost everywhere (METHOD §8: by several seconds on the F-4)."""
+    from eclimb.runtime.flight import transition_choice
+
+    table = eclimb.open_table(name)
+    again = transition_choice(table)
+    for var in ("track_cost", "pair_cost", "choice_E0", "choice_E1"):
+        np.testing.assert_allclose(again[var], table[var].values, rtol=1e-6, equal_nan=True, err_msg=var)
+    flown = np.isfinite(table.best_n1.values)
+    both = np.isfinite(table.track_cost.values) & np.isfinite(table.pair_cost.values)
+    # every jump with a pair is compared, except at the lightest mass: there the vehicle
+    # is empty (its minimum mass) and the first fuel burnt ends the flight
+    assert np.all(both[:, 1:][flown[:, 1:]])
+    gain = table.track_cost.values[both] - table.pair_cost.values[both]
+    assert np.mean(gain > 0) > 0.8
+    unit = "s" if table.attrs["objective"] == "time" else "kg"
+    print(f"\n{name}: {both.sum()} jumps compared; the pair is cheaper at {np.sum(gain > 0)}, "
+          f"by {np.median(gain):.2f} {unit} (median)")

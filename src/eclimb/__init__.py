@@ -13,6 +13,7 @@ from eclimb.runtime.earth import (
     speed_from_energy,
 )
 from eclimb.runtime.eom import STATE_NAMES, eom_rhs, forces
+from eclimb.runtime.mission import Mission, MissionError, default_mission, load_mission, shipped_missions
 from eclimb.runtime.table import TableError, lookup, open_table
 from eclimb.runtime.transition import TransitionSpeed, crossing_angle, transition_speed
 from eclimb.runtime.vehicle import Vehicle, load_vehicle, shipped_vehicles
@@ -23,20 +24,24 @@ __version__ = "0.1.0"
 #: The vehicle the main job and the examples use when none is named.
 DEFAULT_VEHICLE = "ssto"
 
-#: Names served lazily from eclimb.pipeline (which imports dask) by __getattr__.
-_PIPELINE = {
+#: Names served lazily by __getattr__: from eclimb.pipeline (which imports dask), and the
+#: flight runtime (which imports numba, about half a second).
+_LAZY = {
     "energy_state": "eclimb.pipeline.energy_state",
     "vertex_values": "eclimb.pipeline.energy_state",
     "build_table": "eclimb.pipeline.build",
     "write_table": "eclimb.pipeline.build",
+    "fly": "eclimb.runtime.flight",
+    "fly_batch": "eclimb.runtime.flight",
+    "Guidance": "eclimb.runtime.flight",
 }
 
 
 def __getattr__(name: str):
-    if name in _PIPELINE:
+    if name in _LAZY:
         import importlib
 
-        return getattr(importlib.import_module(_PIPELINE[name]), name)
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'eclimb' has no attribute {name!r}")
 
 
@@ -45,13 +50,20 @@ __all__ = [
     "STATE_NAMES",
     "Atmosphere",
     "AtmosphereState",
+    "Guidance",
+    "Mission",
+    "MissionError",
     "TableError",
     "TransitionSpeed",
     "Vehicle",
     "VehicleFileError",
     "build_table",
     "crossing_angle",
+    "default_mission",
     "energy_state",
+    "fly",
+    "fly_batch",
+    "load_mission",
     "lookup",
     "open_table",
     "vertex_values",
@@ -63,6 +75,7 @@ __all__ = [
     "forces",
     "gravity",
     "load_vehicle",
+    "shipped_missions",
     "shipped_vehicles",
     "speed_from_energy",
     "transition_speed",

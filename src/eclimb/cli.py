@@ -166,6 +166,78 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _write_csv(ds, path) -> None:
+    """A trajectory as CSV with a ``name (units)`` header row (as Aviary's data files)."""
+    import numpy as np
+
+    names = ["t"] + [n for n in ds.data_vars]
+    header = ",".join(f"{n} ({ds[n].attrs.get('units', '1')})" if n != "phase" else "phase" for n in names)
+    cols = [ds[n].values.astype(float) for n in names]
+    np.savetxt(path, np.column_stack(cols), delimiter=",", header=header, comments="", fmt="%.10g")
+
+
+def cmd_fly(args: argparse.Namespace) -> int:
+    import os
+    import tempfile
+    from pathlib import Path
+
+    from eclimb.runtime.flight import Guidance, fly
+
+    out = Path(args.out) if args.out else None
+    if out is not None and out.suffix not in (".nc", ".csv"):
+        raise ValueError(f"--out {str(out)!r}: expected a .nc or .csv file")
+    plot = Path(args.plot) if args.plot else None
+    for opt, path in (("--out", out), ("--plot", plot)):
+        if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
+            raise ValueError(f"{opt} {str(path)!r}: folder {str(path.parent)!r} does not exist")
+    if plot is not None:
+        import importlib.util
+
+        if importlib.util.find_spec("matplotlib") is None:
+            raise ValueError("--plot needs matplotlib: pip install 'eclimb[plot]'")
+    guidance = Guidance(args.table)
+    ds = fly(guidance, args.mission, args.n1, args.n2, transitions=args.transitions)
+    a = ds.attrs
+    lines = [f"mission     {a['mission']}",
+             f"vehicle     {a['vehicle']} (table {guidance.table.attrs['path']}, objective {a['objective']}, K {a['K']:g})",
+             f"status      {a['status']}",
+             f"time        {a['final_time']:.2f} s (energy-state path: {a['energy_state_time']:.2f} s)",
+             f"fuel        {a['fuel_used']:.1f} kg, {a['fuel_volume_used']:.3f} m^3 "
+             f"(energy-state path: {a['energy_state_fuel']:.1f} kg)",
+             f"cost        {a['cost']:.6g} (energy-state path: {a['energy_state_cost']:.6g})",
+             f"transitions {a['transitions_flown']} flown, {a['jumps_tracked_through']} jump(s) tracked through "
+             f"({a['transitions']})"]
+    for key in sorted(k for k in a if k.startswith(("end_error", "insertion"))):
+        unit = "deg" if "angle" in key else ("m/s" if "speed" in key else "m")
+        value = math.degrees(a[key]) if unit == "deg" else a[key]
+        lines.append(f"{key:<11} {value:.4g} {unit}" if len(key) < 12 else f"{key} {value:.4g} {unit}")
+    if a["out_of_table"]:
+        lines.append(f"warning     left the table's range at t = {a['out_of_table_time']:.1f} s "
+                     f"(E = {a['out_of_table_energy']:.0f} m)")
+    for target, writer in ((out, None), (plot, "plot")):
+        if target is None:
+            continue
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent or ".")
+        os.close(fd)
+        try:
+            if writer == "plot":
+                from eclimb.runtime.plot import plot_flight
+
+                plot_flight(ds, guidance, tmp)
+            elif target.suffix == ".csv":
+                _write_csv(ds, tmp)
+            else:
+                ds.to_netcdf(tmp)
+            os.replace(tmp, target)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        lines.append(f"wrote       {target}")
+    print("\n".join(lines))
+    return 0 if a["status"] == "ok" else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="eclimb", description="Energy-state ascent guidance tables and flights.")
     parser.add_argument("--version", action="version", version=f"eclimb {__version__}")
@@ -199,6 +271,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="what a table holds and how it was built")
     p.add_argument("table", metavar="TABLE", help="a table file, or a shipped vehicle's name")
     p.set_defaults(func=cmd_info)
+    p = sub.add_parser("fly", help="fly a mission with a table on the full equations and print its summary")
+    p.add_argument("table", metavar="TABLE_OR_VEHICLE", help="a table file, or a shipped vehicle's name")
+    p.add_argument("--mission", metavar="FILE", help="a mission file (default: the vehicle's shipped mission)")
+    p.add_argument("--out", metavar="PATH", help="write the trajectory (.nc or .csv)")
+    p.add_argument("--plot", metavar="PNG", help="draw altitude against Mach and the throttles (needs matplotlib)")
+    p.add_argument("--n1", type=float, help="fly every transition with this first load factor (with --n2)")
+    p.add_argument("--n2", type=float, help="... and this second one")
+    p.add_argument("--transitions", choices=("auto", "table", "track"), default="auto",
+                   help="fly the tabulated transitions, or track through every jump (default auto)")
+    p.set_defaults(func=cmd_fly)
     return parser
 
 

@@ -1,0 +1,709 @@
+"""Fly a mission with a table: the energy-state path tracked on the full equations, its
+transitions flown, the end reached (METHOD.md §7–8; issue: the runtime).
+
+:func:`fly` flies one mission and returns its trajectory as an ``xarray.Dataset``;
+:func:`fly_batch` flies many. The numerical work is in :mod:`eclimb.runtime.guidance`
+(compiled with numba where it is installed); this module checks the inputs, resolves the
+table at the mission's K, orchestrates the flight's segments (the climb, the terminal
+manoeuvre) and writes the result.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import warnings
+from typing import Iterable, NamedTuple
+
+import numpy as np
+import xarray as xr
+
+from .atmosphere import Atmosphere
+from .constants import EARTH_RADIUS, G_STANDARD
+from .eom import OBJECTIVES
+from .guidance import GUIDE_VARIABLES, PHASES, STOP_REASONS, Guide, Params, energy_state_prediction, fly_segment
+from .mission import Mission, MissionError, default_mission, load_mission
+from .table import TableError, open_table
+from .vehicle import Vehicle, load_vehicle
+
+__all__ = ["fly", "fly_batch", "Guidance", "FlightSettings", "TRAJECTORY_VARIABLES", "transition_choice"]
+
+#: Trajectory variables: units and long name.
+TRAJECTORY_VARIABLES = {
+    "h": ("m", "altitude"),
+    "V": ("m s-1", "speed relative to the Earth"),
+    "gamma": ("rad", "flight-path angle"),
+    "m": ("kg", "mass"),
+    "E": ("m", "energy height, h R/(R+h) + V^2/(2 g_s)"),
+    "mach": ("1", "Mach number"),
+    "alpha": ("rad", "angle of attack"),
+    "pi_a": ("1", "air-breather throttle"),
+    "pi_r": ("1", "rocket throttle"),
+    "n": ("1", "load factor (L + T_gamma)/(m g)"),
+    "q": ("Pa", "dynamic pressure"),
+    "range": ("m", "ground range"),
+    "fuel_used": ("kg", "fuel and propellant burned"),
+    "fuel_volume_used": ("m3", "volume of fuel and propellant burned"),
+    "cost": ("kg", "cost: fuel + K x volume (s for the time objective)"),
+}
+
+#: Columns of the kernel's records.
+_REC = ("t", "h", "V", "gamma", "m", "range", "fuel_volume_used", "cost", "E", "alpha", "pi_a", "pi_r", "n", "q",
+        "phase", "out_of_table", "passed", "mach")
+
+TRANSITION_MODES = ("auto", "table", "track")
+
+#: Rows of a flight's record buffer at first (it doubles when full).
+_BUFFER_ROWS = 4096
+
+#: Arrival-speed tolerance of the terminal zoom's start search (the end is met within
+#: 2 m/s, METHOD §8). [m s-1]
+_ZOOM_SPEED_TOLERANCE = 0.25
+
+
+class FlightSettings(dict):
+    """Numerical settings of a flight (a dict; the defaults below).
+
+    ``dt`` [s] the RK4 step, controls held over each step (a guidance update rate); 0
+    (the default) chooses by the mission's end: 0.5 s for a target point, 1 s for an
+    energy or an orbit. Measured (benchmarks/bench_fly.py): halving 1 s changes the ssto
+    ascent's time and fuel by about 0.01 %; the F-4's zoom to its target point needs
+    0.5 s for that (1 s → 0.5 s: 0.24 %; 0.5 s → 0.25 s: 0.05 %);
+    ``omega`` [rad s-1] and ``zeta`` the tracking loop's bandwidth and damping;
+    ``max_correction_deg`` the limit of its altitude term; ``t_max`` [s];
+    ``zoom_pull`` the terminal pull-up load factor and ``zoom_level`` the load factor of
+    the levelling arc at which the pull-up ends (a gentle 1.5 g pull-up levelled at 0 g
+    was the fastest F-4 zoom of those tried, by 6 to 20 s); ``zoom_start`` the lowest
+    fraction of the final energy at which a terminal zoom may start.
+    """
+
+    DEFAULTS = {"dt": 0.0, "omega": 0.15, "zeta": 0.8, "max_correction_deg": 10.0, "t_max": 20000.0,
+                "zoom_pull": 1.5, "zoom_level": 0.0, "zoom_start": 0.75}
+
+    def __init__(self, **changes):
+        unknown = sorted(set(changes) - set(self.DEFAULTS))
+        if unknown:
+            raise ValueError(f"settings: unknown {unknown}; expected some of {sorted(self.DEFAULTS)}")
+        super().__init__({**self.DEFAULTS, **changes})
+        for key, value in self.items():
+            least = 0.0 if key in ("zoom_level", "dt") else math.ulp(0.0)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
+                                               and value >= least):
+                raise ValueError(f"settings: {key}={value!r} must be a number {'>= 0' if least == 0 else '> 0'}")
+
+
+# --------------------------------------------------------------------------------------
+# The table at one K
+
+
+def _file_sha256(table: xr.Dataset) -> str:
+    src = table.encoding.get("source")
+    if src and os.path.isfile(src):
+        h = hashlib.sha256()
+        with open(src, "rb") as f:
+            for chunk in iter(lambda: f.read(1 << 20), b""):
+                h.update(chunk)
+        return h.hexdigest()
+    return ""
+
+
+def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
+    if n1 is None and n2 is None:
+        return None
+    if n1 is None or n2 is None:
+        raise ValueError(f"n1={n1!r}, n2={n2!r}: give both load factors of the transition, or neither")
+    out = []
+    for name, value in (("n1", n1), ("n2", n2)):
+        grid = table[name].values
+        hit = np.flatnonzero(np.isclose(grid, float(value), rtol=0, atol=1e-9))
+        if hit.size == 0:
+            raise ValueError(f"{name}={value!r} is not a tabulated load factor; the table has "
+                             f"{', '.join(f'{x:g}' for x in grid)} (dives; a climb flies the swapped pair)")
+        out.append(int(hit[0]))
+    return out[0], out[1]
+
+
+def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mode: str) -> Guide:
+    """The table at the fuel-volume weight K, as the kernels read it.
+
+    Between two K nodes each node's value is interpolated linearly in K on the maximum
+    that lies on the same stretch of path (counted by the jumps below it, with the jump
+    energies themselves interpolated in K); throttles come from the nearer K node. Each
+    jump's transition (the table's best pair, or ``pair`` as grid indices) comes from the
+    nearer K node: with ``mode`` "table" wherever that pair flies, with "auto" only where
+    the table's comparison (``pair_cost`` < ``track_cost``) says it beats tracking
+    through, with "track" nowhere.
+    """
+    Ks = table["K"].values
+    energy = table["energy"].values
+    masses = table["mass"].values
+    if Ks.size == 1:
+        ka, kb, wk = 0, 0, 0.0
+    else:
+        ka = int(np.clip(np.searchsorted(Ks, K, side="right") - 1, 0, Ks.size - 2))
+        kb = ka + 1
+        wk = float(np.clip((K - Ks[ka]) / (Ks[kb] - Ks[ka]), 0.0, 1.0))
+    jE = table["jump_E"].values  # (slot, mass, K)
+    a, b = jE[:, :, ka], jE[:, :, kb]
+    Ebar = np.where(np.isfinite(a) & np.isfinite(b), a + (b - a) * wk,
+                    np.where(np.isfinite(a) & (wk < 0.5), a, np.where(np.isfinite(b) & (wk >= 0.5), b, np.nan)))
+    below_target = np.sum(np.isfinite(Ebar)[:, None, :] & (Ebar[:, None, :] <= energy[None, :, None]), axis=0)
+    names = GUIDE_VARIABLES
+    raw = {n: table[n].values.astype(np.float64) for n in names}  # (branch, energy, mass, K)
+    values = np.full((len(names), 2, energy.size, masses.size), np.nan)
+    acc = np.zeros((len(names), 2, energy.size, masses.size))
+    wsum = np.zeros((2, energy.size, masses.size))
+    near = kb if wk >= 0.5 else ka
+    for k, w in ((ka, 1.0 - wk), (kb, wk)):
+        if w == 0.0 and k != near:
+            continue
+        e = jE[:, :, k]
+        below = np.sum(np.isfinite(e)[:, None, :] & (e[:, None, :] <= energy[None, :, None]), axis=0)
+        d = np.abs(below_target - below)  # (energy, mass)
+        for out_b in (0, 1):
+            src = np.where(d == 0, out_b, 1 - out_b)  # which stored maximum of node k is ours
+            usable = (d <= 1) & (np.take_along_axis(raw["valid"][:, :, :, k], src[None], 0)[0] > 0)
+            for v, name in enumerate(names):
+                x = np.take_along_axis(raw[name][:, :, :, k], src[None], 0)[0]
+                if name in ("pi_a", "pi_r"):
+                    if k == near:
+                        values[v, out_b] = np.where(usable, x, np.nan)
+                    continue
+                acc[v, out_b] += np.where(usable, w * x, 0.0)
+            wsum[out_b] += np.where(usable, w, 0.0)
+    ok = wsum > 0.0
+    for v, name in enumerate(names):
+        if name not in ("pi_a", "pi_r"):
+            values[v] = np.where(ok, acc[v] / np.where(ok, wsum, 1.0), np.nan)
+    values[names.index("valid")] = np.where(ok & np.isfinite(values[names.index("pi_a")]), 1.0, 0.0)
+    values = np.nan_to_num(values, nan=0.0)
+    # the transition of each jump, from the nearer K node
+    n_slot = jE.shape[0]
+    pairs = np.zeros((n_slot, masses.size, 6))
+    if n_slot and mode != "track":
+        st = table["transition_status"].values[:, :, :, :, near]  # (slot, n1, n2, mass)
+        tn1 = table["transition_n1"].values[:, :, :, :, near]
+        tn2 = table["transition_n2"].values[:, :, :, :, near]
+        for s in range(n_slot):
+            for j in range(masses.size):
+                if pair is None:
+                    b1 = table["best_n1"].values[s, j, near]
+                    b2 = table["best_n2"].values[s, j, near]
+                    hit = np.argwhere((tn1[s, :, :, j] == b1) & (tn2[s, :, :, j] == b2))
+                    if not np.isfinite(b1) or hit.size == 0:
+                        continue
+                    a, b = hit[0]
+                else:
+                    a, b = pair
+                if st[s, a, b, j] != 0:
+                    continue
+                if mode == "auto" and not (table["pair_cost"].values[s, j, near]
+                                           < table["track_cost"].values[s, j, near]):
+                    continue  # tracking straight through it was cheaper (or the comparison failed)
+                sel = dict(jump=s, n1=a, n2=b, mass=j, K=near)
+                pairs[s, j] = (1.0, float(table["transition_n1"][sel]), float(table["transition_n2"][sel]),
+                               float(table["depart_E"][sel]), float(table["V_bar"][sel]),
+                               float(table["rejoin_E"][sel]))
+    kind = table["jump_kind"].values[:, :, near].astype(np.int64)
+    guide = Guide(energy.astype(np.float64), (1.0 / masses)[::-1].copy(), values[:, :, :, ::-1].copy(),
+                  Ebar[:, ::-1].copy(), kind[:, ::-1].copy(), pairs[:, ::-1].copy())
+    return guide
+
+
+class Guidance:
+    """A table ready to fly: opened once, with its vehicle, the atmosphere and the table
+    resolved at each K asked for (kept for the next flight at that K).
+
+    Parameters
+    ----------
+    table : str, path or xarray.Dataset
+        A table file, a shipped vehicle's name, or what :func:`~eclimb.open_table` returned.
+    """
+
+    def __init__(self, table):
+        self.table = table if isinstance(table, xr.Dataset) else open_table(table)
+        self.atmosphere = Atmosphere.us76()
+        self.table_sha256 = _file_sha256(self.table)
+        self._vehicles: dict[str, Vehicle] = {}
+        self._guides: dict[tuple, Guide] = {}
+
+    def vehicle(self, name: str) -> Vehicle:
+        if name not in self._vehicles:
+            self._vehicles[name] = load_vehicle(name)
+        return self._vehicles[name]
+
+    def guide(self, K: float, pair, mode: str) -> Guide:
+        key = (float(K), pair, mode)
+        if key not in self._guides:
+            self._guides[key] = resolve_guide(self.table, K, pair, mode)
+        return self._guides[key]
+
+    def fly(self, mission=None, n1: float | None = None, n2: float | None = None, *, transitions: str = "auto",
+            settings: dict | None = None) -> xr.Dataset:
+        """:func:`fly` with this table."""
+        return fly(self, mission, n1, n2, transitions=transitions, settings=settings)
+
+
+def transition_choice(table: xr.Dataset, dt: float = 1.0) -> dict:
+    """For each jump of a table, the cost of flying through it with this module's law:
+    tracking h* straight through, against flying the best pair (the lookup behind
+    ``transitions="auto"``). The table build calls this and stores the result.
+
+    Both flights start on the path (h*, V*, γ*) at the same energy before the best
+    pair's departure and stop at the same energy after its rejoin, with room for the
+    tracking law to close the rejoin's altitude offset: ``E0 = E_d − 0.1 (Ē − E_d)``,
+    ``E1 = Ē + 3 (Ē − E0)``, within the neighbouring jumps and the energy axis.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        A table with its transitions (every variable but these two).
+    dt : float
+        Step of both flights. [s]
+
+    Returns
+    -------
+    dict
+        ``track_cost``, ``pair_cost`` [kg, or s for the time objective], ``choice_E0``,
+        ``choice_E1`` [m]: arrays (jump, mass, K), NaN where the jump has no flown pair
+        or a flight did not reach E1.
+    """
+    from .guidance import guide_at
+
+    v = load_vehicle(table.attrs["vehicle"])
+    atm = Atmosphere.us76()
+    flat = table.attrs["earth_model"] == "flat"
+    shape = table["jump_E"].shape
+    out = {name: np.full(shape, np.nan) for name in ("track_cost", "pair_cost", "choice_E0", "choice_E1")}
+    energy, masses, Ks = table["energy"].values, table["mass"].values, table["K"].values
+    gd = np.zeros(9)
+    for k, K in enumerate(Ks):
+        guide = resolve_guide(table, float(K), None, "table")
+        p = Params(omega_gamma=float(table.attrs["omega_gamma"]), radius=EARTH_RADIUS, flat_earth=flat, K=float(K),
+                   objective=OBJECTIVES[table.attrs["objective"]], dt=dt, omega=FlightSettings.DEFAULTS["omega"],
+                   zeta=FlightSettings.DEFAULTS["zeta"],
+                   max_correction=math.radians(FlightSettings.DEFAULTS["max_correction_deg"]), min_altitude=-1e300,
+                   max_mach=1e300, mass_min=float(v.mass_range[0]), t_max=FlightSettings.DEFAULTS["t_max"],
+                   fly_transitions=True)
+        for j, m in enumerate(masses):
+            col = table["jump_E"].values[:, j, k]
+            order = np.argsort(np.where(np.isfinite(col), col, np.inf))
+            for rank, s in enumerate(order):
+                Ebar = col[s]
+                b1, b2 = table["best_n1"].values[s, j, k], table["best_n2"].values[s, j, k]
+                if not (np.isfinite(Ebar) and np.isfinite(b1)):
+                    continue
+                hit = np.argwhere((table["transition_n1"].values[s, :, :, j, k] == b1)
+                                  & (table["transition_n2"].values[s, :, :, j, k] == b2))[0]
+                E_d = float(table["depart_E"].values[s, hit[0], hit[1], j, k])
+                lower = col[order[rank - 1]] if rank > 0 else energy[0]
+                upper = col[order[rank + 1]] if rank + 1 < col.size and np.isfinite(col[order[rank + 1]]) \
+                    else energy[-1]
+                E0 = max(E_d - 0.1 * (Ebar - E_d), 0.5 * (lower + E_d) if rank > 0 else energy[0])
+                E1 = min(Ebar + 3.0 * (Ebar - E0), 0.5 * (Ebar + upper) if upper < energy[-1] else energy[-1])
+                if not guide_at(guide, E0, float(m), rank, gd):
+                    continue
+                h = gd[0]
+                pot = h if flat else h * EARTH_RADIUS / (EARTH_RADIUS + h)
+                V = math.sqrt(max(2.0 * G_STANDARD * (E0 - pot), 1.0))
+                gamma = math.asin(min(max(gd[1] * gd[2] / V, -1.0), 1.0))
+                y0 = np.array([h, V, gamma, float(m), 0.0, 0.0, 0.0])
+                costs = []
+                for fly_pair in (False, True):
+                    q = p._replace(fly_transitions=fly_pair)
+                    rec, n, reason, _ = _climb(guide, v.model, atm, q, y0, E1, np.zeros(4))
+                    costs.append(rec[n - 1, 7] if STOP_REASONS[reason] == "end" else np.nan)
+                out["track_cost"][s, j, k], out["pair_cost"][s, j, k] = costs
+                out["choice_E0"][s, j, k], out["choice_E1"][s, j, k] = E0, E1
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Checks
+
+
+def _as_mission(mission, table: xr.Dataset) -> Mission:
+    if mission is None:
+        return default_mission(table.attrs["vehicle"])
+    if isinstance(mission, Mission):
+        return mission
+    if isinstance(mission, dict):
+        return Mission.from_dict(mission)
+    return load_mission(mission)
+
+
+def _check(table: xr.Dataset, mission: Mission, vehicle: Vehicle) -> None:
+    src = mission.source
+    name = table.attrs["vehicle"]
+    if mission.vehicle != name:
+        raise MissionError(f"{src}: vehicle={mission.vehicle!r}: the table is for vehicle {name!r}")
+    if vehicle.sha256 != table.attrs["vehicle_sha256"]:
+        raise TableError(f"table for {name!r} was built for a vehicle with sha256 {table.attrs['vehicle_sha256'][:16]}…,"
+                         f" but {vehicle.source} has sha256 {vehicle.sha256[:16]}…: rebuild the table")
+    flat_table = table.attrs["earth_model"] == "flat"
+    if mission.flat_earth != flat_table:
+        raise MissionError(f"{src}: flat_earth={mission.flat_earth!r}: the table was built on a "
+                           f"{'flat' if flat_table else 'spherical'} Earth")
+    om_t = float(table.attrs["omega_gamma"])
+    if not flat_table and not math.isclose(mission.omega_gamma, om_t, rel_tol=1e-6, abs_tol=1e-9):
+        warnings.warn(f"{src}: Omega_gamma {mission.omega_gamma:.6g} rad/s differs from the table's {om_t:.6g} rad/s "
+                      "(built for another launch latitude or azimuth): the guidance is that of the table's",
+                      stacklevel=4)
+    masses = table["mass"].values
+    m0 = mission.start.mass_kg
+    if not (masses[0] <= m0 <= masses[-1]):
+        raise MissionError(f"{src}: start.mass_kg={m0!r}: outside the table's masses "
+                           f"{masses[0]:g}..{masses[-1]:g} kg")
+    Ks = table["K"].values
+    if not (Ks[0] - 1e-9 <= mission.K_kg_m3 <= Ks[-1] + 1e-9):
+        raise MissionError(f"{src}: K_kg_m3={mission.K_kg_m3!r}: outside the table's K {Ks[0]:g}..{Ks[-1]:g} kg/m3")
+
+
+# --------------------------------------------------------------------------------------
+# Flying
+
+
+def fly(table, mission=None, n1: float | None = None, n2: float | None = None, *, transitions: str = "auto",
+        settings: dict | None = None) -> xr.Dataset:
+    """Fly a mission with a table on the full point-mass equations (Eq. 1, ε1 = ε2 = 1).
+
+    Parameters
+    ----------
+    table : str, path, xarray.Dataset or Guidance
+        A table file, a shipped vehicle's name, what :func:`~eclimb.open_table` returned,
+        or a :class:`Guidance` (which keeps the prepared table between flights).
+    mission : Mission, str, path or dict, optional
+        The mission (a :class:`~eclimb.runtime.mission.Mission`, a mission file or its
+        dict); by default the table vehicle's shipped mission.
+    n1, n2 : float, optional
+        Fly every transition with this pair (dive convention: n1 < 1 < n2; a climb flies
+        the swapped pair) instead of the table's best.
+    transitions : {"auto", "table", "track"}
+        ``table``: fly each jump's transition where the pair flies it, else track through;
+        ``track``: track h* straight through every jump; ``auto``: fly the table's best
+        pair only where the table says that beats tracking through (``pair_cost`` <
+        ``track_cost``, both flown with this law when the table was built). With n1, n2
+        given, ``auto`` flies them wherever they can.
+    settings : dict, optional
+        :class:`FlightSettings`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``t`` [s]: :data:`TRAJECTORY_VARIABLES` and ``phase``; the summary in the
+        attributes (``status`` "ok" or the reason the flight stopped, ``final_time``,
+        ``fuel_used``, ``fuel_volume_used``, ``cost``, ``end_error_*``, ``out_of_table``,
+        ``vehicle_sha256``, ``table_sha256``, ``energy_state_time/fuel/cost``, ...). A
+        mission that cannot be flown to its end returns its trajectory up to the failure.
+
+    Raises
+    ------
+    MissionError, TableError, ValueError
+        For a mission that does not fit the table (vehicle, Earth model, mass, K), a
+        table built for another vehicle, or bad options.
+    """
+    gd = table if isinstance(table, Guidance) else Guidance(table)
+    job = _prepare(gd, mission, n1, n2, transitions, settings)
+    return _dataset(job, *_record(job))
+
+
+class _Job(NamedTuple):
+    """One flight, checked and ready for the kernels."""
+
+    guidance: "Guidance"
+    mission: Mission
+    vehicle: Vehicle
+    guide: Guide
+    params: Params
+    settings: FlightSettings
+    transitions: str
+
+
+def _prepare(gd: "Guidance", mission, n1, n2, transitions, settings) -> _Job:
+    table = gd.table
+    mission = _as_mission(mission, table)
+    vehicle = gd.vehicle(mission.vehicle)
+    _check(table, mission, vehicle)
+    if transitions not in TRANSITION_MODES:
+        raise ValueError(f"transitions={transitions!r}; expected one of {', '.join(TRANSITION_MODES)}")
+    s = FlightSettings(**(settings or {}))
+    pair = _pair_index(table, n1, n2)
+    # a pair given flies wherever it can (the table's comparison is of its best pair)
+    guide = gd.guide(mission.K_kg_m3, pair, "table" if (pair is not None and transitions == "auto") else transitions)
+    return _Job(gd, mission, vehicle, guide, _params(table, mission, vehicle, s), s, transitions)
+
+
+def _params(table, mission, vehicle, s) -> Params:
+    lim = mission.limits
+    return Params(
+        omega_gamma=float(mission.omega_gamma), radius=EARTH_RADIUS, flat_earth=bool(mission.flat_earth),
+        K=float(mission.K_kg_m3), objective=OBJECTIVES[table.attrs["objective"]],
+        dt=float(s["dt"]) or (0.5 if mission.end.kind == "point" else 1.0),
+        omega=float(s["omega"]), zeta=float(s["zeta"]), max_correction=math.radians(s["max_correction_deg"]),
+        min_altitude=-1e300 if lim.min_altitude_m is None else float(lim.min_altitude_m),
+        max_mach=1e300 if lim.max_mach is None else float(lim.max_mach),
+        mass_min=float(vehicle.mass_range[0]), t_max=float(s["t_max"]), fly_transitions=True)
+
+
+def _record(job: _Job) -> tuple:
+    """Fly a prepared flight: (records, status, first row outside the table or −1, E_end,
+    the energy-state prediction (time, fuel, cost, ok)).
+    Only compiled kernels run here for long (they release the GIL: batches use threads)."""
+    mission, p, s = job.mission, job.params, job.settings
+    model, atm, guide = job.vehicle.model, job.guidance.atmosphere, job.guide
+    st = mission.start
+    y0 = np.array([st.altitude_m, st.speed_m_s, math.radians(st.flight_path_angle_deg), st.mass_kg, 0.0, 0.0, 0.0])
+    E_end = mission.end_energy(atm)
+    end = mission.end
+    zoom = np.zeros(4)
+    point = end.kind == "point"
+    if point:
+        zoom[:] = (1.0, end.altitude_m, s["zoom_pull"], s["zoom_level"])
+    rec, k, reason, oot = _climb(guide, model, atm, p, y0, E_end, zoom)
+    status = STOP_REASONS[reason]
+    if point and status == "end":
+        k, reason, oot = _terminal(guide, model, atm, p, rec, k, zoom, E_end, mission, s, oot)
+        status = STOP_REASONS[reason] if reason >= 0 else "terminal_unreachable"
+    rec = rec[:k]
+    es = energy_state_prediction(guide, float(rec[0, 8]), float(rec[-1, 8]), float(rec[0, 4]), 500)
+    return rec, ("ok" if status == "end" else status), oot, E_end, es
+
+
+def _climb(guide, model, atm, p, y0, E_stop, zoom):
+    """Fly from the start to E_stop, growing the record buffer as the flight needs."""
+    rec = np.empty((_BUFFER_ROWS, len(_REC)))
+    k, y, t, phase, passed, alpha, oot = 0, y0, 0.0, 0, 0, 0.0, -1
+    while True:
+        k, reason, phase, passed, alpha, o = fly_segment(guide, model, atm.table, p, y, t, phase, passed, alpha,
+                                                         E_stop, zoom, rec, k)
+        if o >= 0 and oot < 0:
+            oot = o
+        if STOP_REASONS[reason] != "buffer_full":
+            return rec, k, reason, oot
+        # go on from the last row written (the state before the step not taken)
+        k -= 1
+        y, t, alpha = rec[k, 1:8].copy(), rec[k, 0], rec[k, 9]
+        phase, passed = int(rec[k, 14]), int(rec[k, 16])
+        rec = np.concatenate([rec, np.empty_like(rec)])
+
+
+def _terminal(guide, model, atm, p, rec, k, zoom, E_end, mission, s, oot):
+    """The terminal zoom to a target point, started at the energy E_z where the arrival
+    speed at the target altitude equals the target's: a scan of E_z between
+    ``zoom_start`` × E_end and E_end, then Illinois iterations on the bracket. Each trial
+    continues the climb from the recorded row below E_z to E_z exactly, then flies the
+    zoom."""
+    target_V = mission.end_speed(atm)
+    E_rows = rec[:k, 8]
+    E_lo = max(E_rows[0], s["zoom_start"] * E_end)
+    if not E_rows[-1] > E_lo:
+        return k, -1, oot
+    trial = np.empty((_BUFFER_ROWS, len(_REC)))
+
+    def shoot(E_z):
+        below = np.flatnonzero(E_rows <= E_z)  # E is not monotonic through a transition
+        i = int(below[-1]) if below.size else 0
+        row = rec[i]
+        if row[8] >= E_z:  # the row itself is the start
+            trial[0] = row
+            n0, passed, alpha, o1 = 1, int(row[16]), row[9], -1
+        else:
+            n0, reason, phase, passed, alpha, o1 = fly_segment(
+                guide, model, atm.table, p, row[1:8].copy(), row[0], int(row[14]), int(row[16]), row[9], E_z, zoom,
+                trial, 0)
+            if reason != 0:
+                return math.nan, i, 0, -1
+        last = trial[n0 - 1]
+        n1, reason, _, _, _, o2 = fly_segment(guide, model, atm.table, p, last[1:8].copy(), last[0], 3, passed,
+                                              alpha, math.inf, zoom, trial, n0 - 1)
+        if reason != 0:
+            return math.nan, i, 0, -1
+        o = o1 if o1 >= 0 else o2
+        return trial[n1 - 1, 2] - target_V, i, n1, o
+
+    grid = np.linspace(E_lo, E_rows[-1], 5)
+    f = np.array([shoot(E)[0] for E in grid])
+    ok = np.isfinite(f)
+    change = np.flatnonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) != np.sign(f[1:])))
+    if change.size:
+        a, b = grid[change[0]], grid[change[0] + 1]
+        fa, fb = f[change[0]], f[change[0] + 1]
+        best_E, best_f = (a, fa) if abs(fa) < abs(fb) else (b, fb)
+        side = 0
+        for _ in range(30):
+            if abs(best_f) < _ZOOM_SPEED_TOLERANCE:
+                break
+            c = (a * fb - b * fa) / (fb - fa)
+            fc = shoot(c)[0]
+            if not np.isfinite(fc):
+                break
+            if abs(fc) < abs(best_f):
+                best_E, best_f = c, fc
+            if np.sign(fc) == np.sign(fa):
+                a, fa = c, fc
+                if side == 1:
+                    fb *= 0.5
+                side = 1
+            else:
+                b, fb = c, fc
+                if side == -1:
+                    fa *= 0.5
+                side = -1
+    else:  # no sign change: the start with the least miss
+        cand = np.flatnonzero(ok)
+        if cand.size == 0:
+            return k, -1, oot
+        best_E = grid[cand[np.argmin(np.abs(f[cand]))]]
+    miss, i, n, o = shoot(best_E)
+    if not np.isfinite(miss):
+        return k, -1, oot
+    # the trial's first row is row i itself (its start state)
+    m = min(n, rec.shape[0] - i)
+    rec[i:i + m] = trial[:m]
+    if o >= 0 and oot < 0:
+        oot = i + o
+    return i + m, 0, oot
+
+
+def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es: tuple) -> dict:
+    """The summary attributes of a flight."""
+    mission, table, atm = job.mission, job.guidance.table, job.guidance.atmosphere
+    t = rec[:, 0]
+    last = rec[-1]
+    end = mission.end
+    attrs = {
+        "status": status,
+        "final_time": float(t[-1]),
+        "fuel_used": float(mission.start.mass_kg - last[4]),
+        "fuel_volume_used": float(last[6]),
+        "cost": float(last[7]),
+        "mission": mission.source,
+        "vehicle": mission.vehicle,
+        "K": float(mission.K_kg_m3),
+        "objective": table.attrs["objective"],
+        "transitions": job.transitions,
+        "vehicle_sha256": job.vehicle.sha256,
+        "table_sha256": job.guidance.table_sha256,
+        "out_of_table": int(oot >= 0),
+    }
+    if oot >= 0:
+        attrs["out_of_table_time"] = float(t[min(oot, t.size - 1)])
+        attrs["out_of_table_energy"] = float(rec[min(oot, t.size - 1), 8])
+    if end.kind == "point":
+        attrs["end_error_altitude"] = float(last[1] - end.altitude_m)
+        attrs["end_error_speed"] = float(last[2] - mission.end_speed(atm))
+        attrs["end_error_flight_path_angle"] = float(last[3] - math.radians(end.flight_path_angle_deg or 0.0))
+        if status == "ok" and not (abs(attrs["end_error_altitude"]) <= 50.0 and abs(attrs["end_error_speed"]) <= 2.0
+                                   and abs(attrs["end_error_flight_path_angle"]) <= math.radians(0.5)):
+            attrs["status"] = "end_missed"
+    else:
+        attrs["end_error_energy"] = float(last[8] - E_end)
+    if end.kind == "orbit":
+        attrs["insertion_altitude_remaining"] = float(end.orbit_altitude_m - last[1])
+        attrs["insertion_speed_remaining"] = float(mission.end_speed(atm) - last[2])
+        attrs["insertion_flight_path_angle"] = float(last[3])
+    # the energy-state prediction over the same energies, with instantaneous jumps
+    es_t, es_f, es_c, es_ok = es
+    attrs["energy_state_time"] = float(es_t) if es_ok else math.nan
+    attrs["energy_state_fuel"] = float(es_f) if es_ok else math.nan
+    attrs["energy_state_cost"] = float(es_c) if es_ok else math.nan
+    phases = rec[:, _REC.index("phase")]
+    # the choice made at each jump passed: its transition flown, or tracked straight through
+    attrs["transitions_flown"] = int(np.sum((phases[1:] == 1) & (phases[:-1] != 1)) + (phases[0] == 1))
+    attrs["jumps_tracked_through"] = int(last[_REC.index("passed")]) - attrs["transitions_flown"]
+    return attrs
+
+
+def _columns(job: _Job, rec: np.ndarray) -> dict:
+    """Trajectory variables from the records."""
+    data = {name: rec[:, _REC.index(name)] for name in ("h", "V", "gamma", "m", "E", "mach", "alpha", "pi_a", "pi_r",
+                                                          "n", "q", "range", "fuel_volume_used", "cost")}
+    data["fuel_used"] = job.mission.start.mass_kg - data["m"]
+    data["phase"] = rec[:, _REC.index("phase")].astype(np.int8)
+    return data
+
+
+_PHASE_ATTRS = {"long_name": "guidance phase", "flag_values": np.arange(len(PHASES), dtype=np.int8),
+                "flag_meanings": " ".join(PHASES)}
+
+
+def _dataset(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es: tuple) -> xr.Dataset:
+    data = _columns(job, rec)
+    variables = {name: ("t", data[name], {"units": units, "long_name": long_name})
+                 for name, (units, long_name) in TRAJECTORY_VARIABLES.items()}
+    variables["phase"] = ("t", data["phase"], dict(_PHASE_ATTRS))
+    return xr.Dataset(variables, coords={"t": ("t", rec[:, 0], {"units": "s", "long_name": "time"})},
+                      attrs=_summary(job, rec, status, oot, E_end, es))
+
+
+def fly_batch(table, missions: Iterable, n1: float | None = None, n2: float | None = None, *,
+              transitions: str = "auto", settings: dict | None = None, workers: int | None = None) -> xr.Dataset:
+    """Fly many missions; one Dataset with a ``case`` dimension.
+
+    Parameters
+    ----------
+    table, n1, n2, transitions, settings
+        As for :func:`fly` (every case flies with them).
+    missions : iterable
+        Missions as :func:`fly` takes them (Mission objects, files or dicts).
+    workers : int, optional
+        Threads flying cases at once (the compiled kernels release the GIL); default the
+        machine's CPU count.
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``(case, step)``: ``time`` and the :data:`TRAJECTORY_VARIABLES` and ``phase``,
+        padded with NaN (phase −1) after each case's end; over ``case``: ``status`` and
+        the summary numbers of :func:`fly` (``final_time``, ``fuel_used``, ...). A case
+        whose mission is refused carries ``status = "error: <the message>"``, one that
+        stops short its reason; neither stops the batch.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    gd = table if isinstance(table, Guidance) else Guidance(table)
+    jobs, errors = [], []
+    for m in missions:
+        try:
+            jobs.append(_prepare(gd, m, n1, n2, transitions, settings))
+            errors.append(None)
+        except (MissionError, TableError, ValueError) as exc:
+            jobs.append(None)
+            errors.append(str(exc))
+    todo = [j for j in jobs if j is not None]
+    with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+        flown = iter(list(pool.map(_record, todo)))
+    n_case = len(jobs)
+    results = [None if j is None else next(flown) for j in jobs]
+    n_t = max([r[0].shape[0] for r in results if r is not None] or [1])
+    names = list(TRAJECTORY_VARIABLES)
+    arrays = {name: np.full((n_case, n_t), np.nan) for name in names + ["time"]}
+    phase = np.full((n_case, n_t), -1, dtype=np.int8)
+    numbers = ("final_time", "fuel_used", "fuel_volume_used", "cost", "energy_state_time", "energy_state_fuel",
+               "energy_state_cost", "out_of_table", "transitions_flown", "jumps_tracked_through")
+    summary = {key: np.full(n_case, np.nan) for key in numbers}
+    status = []
+    for c, (job, res, why) in enumerate(zip(jobs, results, errors)):
+        if res is None:
+            status.append(f"error: {why}")
+            continue
+        rec = res[0]
+        n = rec.shape[0]
+        data = _columns(job, rec)
+        arrays["time"][c, :n] = rec[:, 0]
+        for name in names:
+            arrays[name][c, :n] = data[name]
+        phase[c, :n] = data["phase"]
+        attrs = _summary(job, *res)
+        for key in numbers:
+            summary[key][c] = attrs[key]
+        status.append(attrs["status"])
+    variables = {"time": (("case", "step"), arrays["time"], {"units": "s", "long_name": "time"})}
+    for name, (units, long_name) in TRAJECTORY_VARIABLES.items():
+        variables[name] = (("case", "step"), arrays[name], {"units": units, "long_name": long_name})
+    variables["phase"] = (("case", "step"), phase, {**_PHASE_ATTRS, "comment": "-1 after the case's end"})
+    for key in numbers:
+        variables[key] = ("case", summary[key])
+    variables["status"] = ("case", np.array(status, dtype=object))
+    return xr.Dataset(variables, attrs={"table_sha256": gd.table_sha256, "transitions": transitions})

@@ -1,0 +1,631 @@
+"""The flight kernels: the table's guidance at a state, the tracking law, and the
+integrator that flies the full point-mass equations with them (METHOD.md §7–8).
+
+Everything here works on scalars and plain arrays so that it compiles with numba
+(:data:`~eclimb.runtime.scalar.jit`); without numba the same code runs as Python, the
+checking path. :mod:`eclimb.runtime.flight` prepares the inputs and reads the results.
+
+The guidance is a :class:`Guide`: the table resolved at one K (the mission's) over
+(energy, mass), for the two stored maxima of each node, with the jumps and the chosen
+transition of each jump at every mass node. At a query (E, m) it picks, node by node,
+the maximum on the same stretch of path as the query (METHOD §8: never interpolate
+across a jump cell), and interpolates bilinearly in E and 1/m.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .constants import G_STANDARD
+from .scalar import (_normal_residual_s, airbreather_s, alpha_for_load_factor_s, atmosphere_s, forces_s,
+                     gravity_s, jit, rhs_forces_s, rhs_s, rocket_s)
+
+#: Variables of :attr:`Guide.values`, in order.
+GUIDE_VARIABLES = ("h", "P", "Phi", "fuel_flow", "pi_a", "pi_r", "valid")
+_H, _P, _PHI, _FF, _PA, _PR, _VALID = range(7)
+
+#: Flight phases (the ``phase`` variable of a trajectory).
+PHASES = ("branch", "departure", "rejoin", "terminal")
+
+#: Why a flight segment stopped.
+STOP_REASONS = ("end", "fuel_exhausted", "ground", "envelope", "time_limit", "ceiling", "buffer_full")
+
+#: Time constant of the energy-rate filter of the tracking law. [s]
+_EDOT_TAU = 2.0
+
+#: Transition columns of :attr:`Guide.pairs`: whether the pair flies (1) or not (0), n1,
+#: n2, departure energy, V̄, rejoin energy.
+_OK, _N1, _N2, _DEP, _VBAR, _REJ = range(6)
+
+
+class Guide(NamedTuple):
+    """The table at one K, ready for the kernels (arrays only)."""
+
+    energy: np.ndarray  #: (n_e,) [m]
+    inv_mass: np.ndarray  #: (n_m,) 1/m of the mass nodes, increasing [kg-1]
+    values: np.ndarray  #: (7, 2, n_e, n_m) GUIDE_VARIABLES per stored maximum
+    jump_E: np.ndarray  #: (n_s, n_m) Ē of each jump slot at each mass node, NaN: none [m]
+    jump_kind: np.ndarray  #: (n_s, n_m) 1 dive, 2 climb, 0 none
+    pairs: np.ndarray  #: (n_s, n_m, 6) the transition flown at each jump (see _OK ...)
+
+
+class Params(NamedTuple):
+    """Constants of one flight (scalars)."""
+
+    omega_gamma: float  #: [rad s-1]
+    radius: float  #: [m]
+    flat_earth: bool
+    K: float  #: [kg m-3]
+    objective: int  #: 0 fuel, 1 time
+    dt: float  #: [s]
+    omega: float  #: tracking bandwidth [rad s-1]
+    zeta: float  #: tracking damping [1]
+    max_correction: float  #: limit of the altitude term, as a path-angle correction [rad]
+    min_altitude: float  #: [m] (-inf: none)
+    max_mach: float  #: [1] (inf: none)
+    mass_min: float  #: the vehicle's smallest mass: below it the fuel is exhausted [kg]
+    t_max: float  #: longest flight (time since its start) [s]
+    fly_transitions: bool  #: fly the pairs of ``Guide.pairs``, or track through every jump
+
+
+# --------------------------------------------------------------------------------------
+# The guidance at a state
+
+
+@jit
+def _cell(axis, x):
+    """Index i with axis[i] <= x < axis[i+1], clamped to the axis; and whether x is outside."""
+    n = axis.shape[0]
+    if x < axis[0]:
+        return 0, True
+    if x > axis[n - 1]:
+        return n - 2, True
+    i = np.searchsorted(axis, x, side="right") - 1
+    if i > n - 2:
+        i = n - 2
+    return i, False
+
+
+@jit
+def _jump_energy(g, s, j, w):
+    """Ē of slot s between mass nodes j and j+1 (weight w on j+1, linear in 1/m); NaN if none."""
+    a = g.jump_E[s, j]
+    b = g.jump_E[s, j + 1]
+    if math.isnan(a) and math.isnan(b):
+        return math.nan
+    if math.isnan(a):
+        return b if w >= 0.5 else math.nan
+    if math.isnan(b):
+        return a if w < 0.5 else math.nan
+    return a + (b - a) * w
+
+
+@jit
+def _stretch(g, E, j, w):
+    """Number of jumps at or below E on the path at mass weight (j, w)."""
+    c = 0
+    for s in range(g.jump_E.shape[0]):
+        e = _jump_energy(g, s, j, w)
+        if not math.isnan(e) and e <= E:
+            c += 1
+    return c
+
+
+@jit
+def _node_stretch(g, i, j):
+    c = 0
+    for s in range(g.jump_E.shape[0]):
+        e = g.jump_E[s, j]
+        if not math.isnan(e) and e <= g.energy[i]:
+            c += 1
+    return c
+
+
+@jit
+def guide_at(g, E, m, passed, out):
+    """The table's guidance at (E, m).
+
+    Parameters
+    ----------
+    g : Guide
+    E : float
+        Energy height. [m]
+    m : float
+        Mass. [kg]
+    passed : int
+        Jumps already flown: the query is on stretch max(jumps below E, passed), so that a
+        transition that loses energy after Ē keeps the new branch's guidance.
+    out : ndarray, shape (9,)
+        Filled with h*, dh*/dE, P*, Φ*, fuel flow*, π_a, π_r [m, 1, m s-1, kg s-1, kg s-1,
+        1, 1] and the stretch number; entry 8 is 1 where (E, m) is outside the table.
+
+    Returns
+    -------
+    bool
+        Whether any node on the query's stretch is valid (else ``out`` is unchanged).
+    """
+    i, e_out = _cell(g.energy, E)
+    j, m_out = _cell(g.inv_mass, 1.0 / m)
+    we = (E - g.energy[i]) / (g.energy[i + 1] - g.energy[i])
+    wm = (1.0 / m - g.inv_mass[j]) / (g.inv_mass[j + 1] - g.inv_mass[j])
+    we = min(max(we, 0.0), 1.0)
+    wm = min(max(wm, 0.0), 1.0)
+    c = max(_stretch(g, E, j, wm), passed)
+    # h on the two energy columns (for the slope) and the other variables bilinearly
+    h_c0 = h_c1 = w_c0 = w_c1 = 0.0
+    a_h = a_p = a_phi = a_ff = 0.0
+    wsum = 0.0
+    best_w = -1.0
+    bi, bj, bbr = 0, 0, 0
+    for a in range(2):
+        for b in range(2):
+            ii = i + a
+            jj = j + b
+            d = c - _node_stretch(g, ii, jj)
+            if d == 0:
+                br = 0
+            elif d == 1 or d == -1:
+                br = 1
+            else:
+                continue
+            if g.values[_VALID, br, ii, jj] < 0.5:
+                continue
+            wa = we if a == 1 else 1.0 - we
+            wb = wm if b == 1 else 1.0 - wm
+            hv = g.values[_H, br, ii, jj]
+            if a == 0:
+                h_c0 += wb * hv
+                w_c0 += wb
+            else:
+                h_c1 += wb * hv
+                w_c1 += wb
+            w = wa * wb
+            a_h += w * hv
+            a_p += w * g.values[_P, br, ii, jj]
+            a_phi += w * g.values[_PHI, br, ii, jj]
+            a_ff += w * g.values[_FF, br, ii, jj]
+            wsum += w
+            if w > best_w:
+                best_w = w
+                bi, bj, bbr = ii, jj, br
+    if best_w < 0.0:
+        return False
+    if wsum > 0.0:
+        a_h /= wsum
+        a_p /= wsum
+        a_phi /= wsum
+        a_ff /= wsum
+    else:  # only nodes of zero weight are on the stretch: the first of them
+        a_h = g.values[_H, bbr, bi, bj]
+        a_p = g.values[_P, bbr, bi, bj]
+        a_phi = g.values[_PHI, bbr, bi, bj]
+        a_ff = g.values[_FF, bbr, bi, bj]
+    pa = g.values[_PA, bbr, bi, bj]
+    pr = g.values[_PR, bbr, bi, bj]
+    slope = 0.0
+    if w_c0 > 0.0 and w_c1 > 0.0:
+        slope = (h_c1 / w_c1 - h_c0 / w_c0) / (g.energy[i + 1] - g.energy[i])
+    out[0] = a_h
+    out[1] = slope
+    out[2] = a_p
+    out[3] = a_phi
+    out[4] = a_ff
+    out[5] = pa
+    out[6] = pr
+    out[7] = c
+    out[8] = 1.0 if (e_out or m_out) else 0.0
+    return True
+
+
+@jit
+def next_jump(g, E, m, passed):
+    """The next jump ahead of a flight on stretch ``passed``: (slot, Ē, kind, pair row at the
+    query mass: ok, n1, n2, departure energy, V̄, rejoin energy); slot −1 if none."""
+    j, _ = _cell(g.inv_mass, 1.0 / m)
+    wm = (1.0 / m - g.inv_mass[j]) / (g.inv_mass[j + 1] - g.inv_mass[j])
+    wm = min(max(wm, 0.0), 1.0)
+    # the (passed)-th jump in energy order, by repeated selection (a handful of slots)
+    best = -1
+    best_E = math.inf
+    floor = -math.inf
+    floor_slot = -1
+    for _ in range(passed + 1):
+        best = -1
+        best_E = math.inf
+        for s in range(g.jump_E.shape[0]):
+            e = _jump_energy(g, s, j, wm)
+            if math.isnan(e):
+                continue
+            if (e > floor or (e == floor and s > floor_slot)) and e < best_E:
+                best, best_E = s, e
+        if best < 0:
+            break
+        floor, floor_slot = best_E, best
+    none = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if best < 0:
+        return -1, math.inf, 0, none
+    kind = g.jump_kind[best, j] if g.jump_kind[best, j] > 0 else g.jump_kind[best, j + 1]
+    a = g.pairs[best, j]
+    b = g.pairs[best, j + 1]
+    if a[_OK] > 0.5 and b[_OK] > 0.5 and a[_N1] == b[_N1] and a[_N2] == b[_N2]:
+        return best, best_E, kind, (1.0, a[1] + (b[1] - a[1]) * wm, a[2] + (b[2] - a[2]) * wm,
+                                    a[3] + (b[3] - a[3]) * wm, a[4] + (b[4] - a[4]) * wm, a[5] + (b[5] - a[5]) * wm)
+    if a[_OK] > 0.5 and wm < 0.5:
+        return best, best_E, kind, (a[0], a[1], a[2], a[3], a[4], a[5])
+    if b[_OK] > 0.5 and wm >= 0.5:
+        return best, best_E, kind, (b[0], b[1], b[2], b[3], b[4], b[5])
+    return best, best_E, kind, none
+
+
+# --------------------------------------------------------------------------------------
+# Flying
+
+
+@jit
+def energy_of(h, V, radius, flat_earth):
+    """Energy height E = h R/(R+h) + V²/(2 g_s) (h + V²/(2 g_s) on a flat Earth). [m]"""
+    if flat_earth:
+        return h + 0.5 * V * V / G_STANDARD
+    return h * radius / (radius + h) + 0.5 * V * V / G_STANDARD
+
+
+@jit
+def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth):
+    """Lowest altitude at energy E where the speed is at most ``max_mach``. [m]"""
+    lo = -1000.0
+    hi = E
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        a = atmosphere_s(atm, mid)[3]
+        V = max_mach * a
+        if energy_of(mid, V, radius, flat_earth) > E:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+@jit
+def track_load_factor(h, V, gamma, h_ref, gamma_ref, g, p):
+    """Commanded load factor of the tracking law (METHOD §8).
+
+    ``γ_c = γ* + clip(ω/(2ζ) (h* − h)/V, ±max_correction)``, ``dγ/dt = 2ζω (γ_c − γ)``, and
+    the load factor that gives that dγ/dt in Eq. 1: a second-order altitude loop of
+    bandwidth ω and damping ζ whose altitude term is limited (a raw law overshoots).
+    """
+    corr = p.omega / (2.0 * p.zeta) * (h_ref - h) / V
+    corr = min(max(corr, -p.max_correction), p.max_correction)
+    gdot = 2.0 * p.zeta * p.omega * (gamma_ref + corr - gamma)
+    centrifugal = 0.0 if p.flat_earth else V / (p.radius + h)
+    return V / g * (gdot + (g / V - centrifugal) * math.cos(gamma) - 2.0 * p.omega_gamma)
+
+
+@jit
+def _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, out):
+    """One RK4 step with the controls held; returns the forces at its start."""
+    f1 = rhs_forces_s(y[0], y[1], y[2], y[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth,
+                      p.K, p.objective, k1)
+    for q in range(7):
+        tmp[q] = y[q] + 0.5 * dt * k1[q]
+    rhs_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth, p.K,
+          p.objective, k2)
+    for q in range(7):
+        tmp[q] = y[q] + 0.5 * dt * k2[q]
+    rhs_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth, p.K,
+          p.objective, k3)
+    for q in range(7):
+        tmp[q] = y[q] + dt * k3[q]
+    rhs_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth, p.K,
+          p.objective, k4)
+    for q in range(7):
+        out[q] = y[q] + dt / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
+    return f1
+
+
+@jit
+def alpha_warm(model, atm, h, V, m, pa, pr, n, alpha0, radius, flat_earth):
+    """α for the load factor n by secant iterations from the previous step's α0 (a few
+    lift evaluations), falling back to the full bracketed solve
+    (:func:`~eclimb.runtime.scalar.alpha_for_load_factor_s`) where they do not converge
+    inside [α_min, α_max] on a rising branch of n(α). [rad]"""
+    a_lo = model.alpha_min
+    a_hi = model.alpha_max
+    if a_lo < alpha0 < a_hi:
+        temperature, pressure, density, sound = atmosphere_s(atm, h)
+        mach = V / sound
+        q_s = 0.5 * density * V * V * model.area
+        t_a0 = pa * airbreather_s(model, mach, V, h, a_lo, temperature, pressure, density, sound)[0]
+        t_a1 = pa * airbreather_s(model, mach, V, h, a_hi, temperature, pressure, density, sound)[0]
+        t_r = pr * rocket_s(model, pressure)[0]
+        need = n * m * gravity_s(h, radius, flat_earth)
+        a = alpha0
+        b = alpha0 + 1e-4
+        fa = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, a)
+        fb = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, b)
+        for _ in range(8):
+            if fb == fa or (fb - fa) / (b - a) <= 0.0:
+                break
+            c = b - fb * (b - a) / (fb - fa)
+            if not (a_lo <= c <= a_hi):
+                break
+            a, fa = b, fb
+            b = c
+            fb = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, b)
+            if abs(b - a) < 1e-11:
+                return b
+    return alpha_for_load_factor_s(model, atm, h, V, m, pa, pr, n, radius, flat_earth)[0]
+
+
+@jit
+def _branch_angle(g, model, atm, p, y, alpha, passed, gd):
+    """Path angle of the table's branch at state y, sin γ* = (dh*/dE) Ė / V, with Ė the
+    vehicle's own energy rate there (at α). [rad]"""
+    E = energy_of(y[0], y[1], p.radius, p.flat_earth)
+    if not guide_at(g, E, y[3], passed, gd):
+        return 0.0
+    fo = forces_s(model, atm, y[0], y[1], y[3], alpha, gd[5], gd[6], p.radius, p.flat_earth)
+    Edot = y[1] * (fo[4] - fo[3]) / (y[3] * G_STANDARD)
+    return math.asin(min(max(gd[1] * Edot / y[1], -1.0), 1.0))
+
+
+@jit
+def _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, out_of_table, passed):
+    """Record row k (the columns of :func:`fly_segment`'s ``rec``); ``fo`` the forces there."""
+    rec[k, 0] = t
+    for q in range(7):
+        rec[k, 1 + q] = y[q]
+    rec[k, 8] = E
+    rec[k, 9] = alpha
+    rec[k, 10] = pa
+    rec[k, 11] = pr
+    rec[k, 12] = fo[9]
+    rec[k, 13] = fo[1]
+    rec[k, 14] = phase
+    rec[k, 15] = out_of_table
+    rec[k, 16] = passed
+    rec[k, 17] = fo[0]
+
+
+@jit
+def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom, rec, k0):
+    """Fly from a state until E reaches ``E_stop`` (or a failure), recording every step.
+
+    Parameters
+    ----------
+    g : Guide
+    model : VehicleModel
+    atm : AtmosphereTable
+    p : Params
+    y0 : ndarray, shape (7,)
+        (h, V, γ, m, range, fuel volume, cost). [m, m s-1, rad, kg, m, m3, kg or s]
+    t0 : float
+        [s]
+    phase0, passed0 : int
+        Phase (:data:`PHASES`) and jumps flown so far.
+    alpha0 : float
+        Angle of attack to start the α search from. [rad]
+    E_stop : float
+        Stop where the energy reaches this (landing on it with a partial step). [m]
+    zoom : ndarray, shape (4,)
+        The terminal manoeuvre, flown in phase ``terminal`` (``phase0`` = 3): target
+        altitude ``zoom[1]``; a pull-up at the constant load factor ``zoom[2]`` until the
+        load factor needed to level off at the target altitude on a circular arc falls
+        to ``zoom[3]``, then that arc; stops at the target altitude. [-, m, 1, 1]
+    rec : ndarray, shape (n_rec, 18)
+        Records: t, h, V, γ, m, range, volume, cost, E, α, π_a, π_r, n, q, phase,
+        out-of-table, jumps passed, Mach.
+    k0 : int
+        First record row to write.
+
+    Returns
+    -------
+    (k, reason, phase, passed, alpha, out_of_table_first)
+        Rows written up to (excluding) k; :data:`STOP_REASONS` code; the phase, jumps
+        passed and α at the end; the first row flagged outside the table (−1: none).
+    """
+    y = y0.copy()
+    ynew = np.empty(7)
+    k1 = np.empty(7)
+    k2 = np.empty(7)
+    k3 = np.empty(7)
+    k4 = np.empty(7)
+    tmp = np.empty(7)
+    gd = np.zeros(9)
+    t = t0
+    phase = phase0
+    passed = passed0
+    alpha = alpha0
+    k = k0
+    oot_first = -1
+    n_rec = rec.shape[0]
+    dt_full = p.dt
+    reason = 0
+    pulled = False
+    E_best = -math.inf
+    t_best = t0
+    Edot = math.nan
+    have_k1 = False
+    fo_k1 = forces_s(model, atm, y[0], y[1], y[3], alpha, 0.0, 0.0, p.radius, p.flat_earth)
+    while True:
+        h, V, gamma, m = y[0], y[1], y[2], y[3]
+        E = energy_of(h, V, p.radius, p.flat_earth)
+        if m < p.mass_min:
+            reason = 1
+            break
+        if h < 0.0:
+            reason = 2
+            break
+        if t > p.t_max:
+            reason = 4
+            break
+        if k >= n_rec:
+            reason = 6
+            break
+        if E > E_best + 1e-3:
+            E_best = E
+            t_best = t
+        elif t - t_best > 120.0:  # no energy gained for two minutes
+            reason = 5
+            break
+        ok = guide_at(g, E, m, passed, gd)
+        if not ok:
+            reason = 3
+            break
+        if gd[8] > 0.5 and oot_first < 0:
+            oot_first = k
+        pa = gd[5]
+        pr = gd[6]
+        if not have_k1:
+            fo_k1 = forces_s(model, atm, h, V, m, alpha, pa, pr, p.radius, p.flat_earth)
+        grav = gravity_s(h, p.radius, p.flat_earth)
+        # the vehicle's own energy rate (at the last step's start), filtered over a few
+        # seconds: taken raw, it feeds back through the induced drag of the load factor
+        # it commands (a step-to-step oscillation between the load-factor limits)
+        Edot_now = V * (fo_k1[4] - fo_k1[3]) / (m * G_STANDARD)
+        if math.isnan(Edot):
+            Edot = Edot_now
+        else:
+            Edot += min(dt_full / _EDOT_TAU, 1.0) * (Edot_now - Edot)
+        if phase == 2:
+            # the rejoin: γ has crossed the joined branch's path angle (rising through it
+            # after a dive's pull-up, falling after a climb's push-over): track from here
+            slot, Ebar, kind, row = next_jump(g, E, m, passed - 1)
+            d0 = gamma - _branch_angle(g, model, atm, p, y, alpha, passed, gd)
+            if kind == 0 or (kind != 2 and d0 >= 0.0) or (kind == 2 and d0 <= 0.0):
+                phase = 0
+            guide_at(g, E, m, passed, gd)
+        # the guidance of the phase
+        n_cmd = 1.0
+        if phase == 3:
+            dh = zoom[1] - h
+            need = math.cos(gamma) - V * V * (1.0 - math.cos(gamma)) / (grav * dh) if dh > 1.0 else -1.0
+            if not pulled and need <= zoom[3] and gamma > 0.0:
+                pulled = True
+            n_cmd = need if pulled else zoom[2]
+        elif phase == 1 or phase == 2:
+            slot, Ebar, kind, row = next_jump(g, E, m, passed - (1 if phase == 2 else 0))
+            n_cmd = row[_N1] if phase == 1 else row[_N2]
+        else:
+            h_ref = gd[0]
+            if p.min_altitude > -1e30:
+                h_ref = max(h_ref, p.min_altitude)
+            if p.max_mach < 1e30:
+                h_ref = max(h_ref, _mach_floor_altitude(atm, E, p.max_mach, p.radius, p.flat_earth))
+            s = gd[1] * Edot / V
+            s = min(max(s, -1.0), 1.0)
+            gamma_ref = math.asin(s)
+            n_cmd = track_load_factor(h, V, gamma, h_ref, gamma_ref, grav, p)
+        n_cmd = min(max(n_cmd, model.load_factor_min), model.load_factor_max)
+        alpha = alpha_warm(model, atm, h, V, m, pa, pr, n_cmd, alpha, p.radius, p.flat_earth)
+        # one step with the controls held; the state it starts from is the record
+        dt = dt_full
+        fo_k1 = _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, ynew)
+        have_k1 = True
+        _write_row(rec, k, t, y, E, alpha, pa, pr, fo_k1, phase, gd[8], passed)
+        k += 1
+        E_new = energy_of(ynew[0], ynew[1], p.radius, p.flat_earth)
+        # events within the step: the earliest is landed on with one partial step
+        frac = math.inf
+        event = 0  # 1 end of segment, 2 departure, 3 Ē, 5 terminal end (the rejoin is taken
+        # at the start of the step after γ crossed the branch's angle, above)
+        if E < E_stop <= E_new:
+            frac = (E_stop - E) / (E_new - E)
+            event = 1
+        if phase == 0 and p.fly_transitions:
+            slot, Ebar, kind, row = next_jump(g, E, m, passed)
+            if slot >= 0 and row[_OK] > 0.5 and E < row[_DEP] <= E_new and E_new < Ebar:
+                f = (row[_DEP] - E) / (E_new - E)
+                if f < frac:
+                    frac, event = f, 2
+        elif phase == 1:
+            slot, Ebar, kind, row = next_jump(g, E, m, passed)
+            if E < Ebar <= E_new:
+                f = (Ebar - E) / (E_new - E)
+                if f < frac:
+                    frac, event = f, 3
+        elif phase == 3:
+            # the end: the target altitude reached, or the apex (γ through 0) short of it
+            event = 0
+            frac = math.inf
+            dh0 = zoom[1] - h
+            dh1 = zoom[1] - ynew[0]
+            if dh0 > 0.0 and dh1 <= 0.0:
+                frac, event = dh0 / (dh0 - dh1), 5
+            elif pulled and gamma > 0.0 and ynew[2] <= 0.0:
+                frac, event = gamma / (gamma - ynew[2]), 5
+        if event > 0:
+            frac = min(max(frac, 0.0), 1.0)
+            _rk4(y, alpha, pa, pr, model, atm, p, dt * frac, k1, k2, k3, k4, tmp, ynew)
+            if event == 1 or event == 2 or event == 3:
+                # an energy event: secant steps on the fraction until E lands on it
+                E_target = E_stop if event == 1 else (row[_DEP] if event == 2 else Ebar)
+                f_prev, E_prev = 0.0, E
+                for _ in range(4):
+                    E_part = energy_of(ynew[0], ynew[1], p.radius, p.flat_earth)
+                    if abs(E_part - E_target) < 1e-3 or E_part == E_prev:
+                        break
+                    f_new = frac + (E_target - E_part) * (frac - f_prev) / (E_part - E_prev)
+                    f_prev, E_prev = frac, E_part
+                    frac = min(max(f_new, 0.0), 1.0)
+                    _rk4(y, alpha, pa, pr, model, atm, p, dt * frac, k1, k2, k3, k4, tmp, ynew)
+            t += dt * frac
+        else:
+            t += dt
+        for q in range(7):
+            y[q] = ynew[q]
+        if event == 1 or event == 5:
+            reason = 0
+            break
+        if event == 2:
+            phase = 1
+        elif event == 3:
+            phase = 2
+            passed += 1
+        elif phase == 0:
+            # passing a jump while tracking it through
+            E = energy_of(y[0], y[1], p.radius, p.flat_earth)
+            slot, Ebar, kind, row = next_jump(g, E, y[3], passed)
+            if slot >= 0 and E >= Ebar:
+                passed += 1
+    # the final state as the last record
+    if k < n_rec:
+        h, V, gamma, m = y[0], y[1], y[2], y[3]
+        E = energy_of(h, V, p.radius, p.flat_earth)
+        ok = guide_at(g, E, m, passed, gd)
+        pa = gd[5] if ok else 0.0
+        pr = gd[6] if ok else 0.0
+        fo = forces_s(model, atm, h, V, m, alpha, pa, pr, p.radius, p.flat_earth)
+        _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, gd[8] if ok else 1.0, passed)
+        k += 1
+    return k, reason, phase, passed, alpha, oot_first
+
+
+@jit
+def energy_state_prediction(g, E0, E1, m0, n_steps):
+    """Time, fuel and cost along the table's path from E0 to E1 with instantaneous jumps:
+    ∫ dE/P, ∫ β dE/P, ∫ Φ dE/P with dm/dE = −β/P (midpoint rule on ``n_steps``).
+
+    Returns (time, fuel, cost, ok); ok is False where the path has no positive P.
+    """
+    gd = np.zeros(9)
+    m = m0
+    t = 0.0
+    fuel = 0.0
+    cost = 0.0
+    dE = (E1 - E0) / n_steps
+    for i in range(n_steps):
+        Ea = E0 + dE * i
+        if not guide_at(g, Ea, m, 0, gd) or gd[2] <= 0.0:
+            return t, fuel, cost, False
+        m_mid = m - 0.5 * dE * gd[4] / gd[2]
+        Em = Ea + 0.5 * dE
+        if not guide_at(g, Em, m_mid, 0, gd) or gd[2] <= 0.0:
+            return t, fuel, cost, False
+        t += dE / gd[2]
+        fuel += dE * gd[4] / gd[2]
+        cost += dE * gd[3] / gd[2]
+        m -= dE * gd[4] / gd[2]
+    return t, fuel, cost, True
