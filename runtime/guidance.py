@@ -20,8 +20,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .constants import G_STANDARD
-from .scalar import (_normal_residual_s, airbreather_s, alpha_for_load_factor_s, atmosphere_s, forces_s,
-                     gravity_s, jit, rhs_forces_s, rhs_s, rocket_s)
+from .scalar import (_normal_residual_s, alpha_for_load_factor_s, atmosphere_s, forces_s, gravity_s, jit,
+                     normal_terms_s, rhs_forces_s, rhs_s)
 
 #: Variables of :attr:`Guide.values`, in order.
 GUIDE_VARIABLES = ("h", "P", "Phi", "fuel_flow", "pi_a", "pi_r", "valid")
@@ -334,13 +334,7 @@ def alpha_warm(model, atm, h, V, m, pa, pr, n, alpha0, radius, flat_earth):
     a_lo = model.alpha_min
     a_hi = model.alpha_max
     if a_lo < alpha0 < a_hi:
-        temperature, pressure, density, sound = atmosphere_s(atm, h)
-        mach = V / sound
-        q_s = 0.5 * density * V * V * model.area
-        t_a0 = pa * airbreather_s(model, mach, V, h, a_lo, temperature, pressure, density, sound)[0]
-        t_a1 = pa * airbreather_s(model, mach, V, h, a_hi, temperature, pressure, density, sound)[0]
-        t_r = pr * rocket_s(model, pressure)[0]
-        need = n * m * gravity_s(h, radius, flat_earth)
+        mach, q_s, t_a0, t_a1, t_r, need = normal_terms_s(model, atm, h, V, m, pa, pr, n, radius, flat_earth)
         a = alpha0
         b = alpha0 + 1e-4
         fa = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, a)

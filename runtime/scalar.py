@@ -57,6 +57,7 @@ __all__ = [
     "rhs_s",
     "rhs_forces_s",
     "alpha_for_load_factor_s",
+    "normal_terms_s",
 ]
 
 
@@ -680,6 +681,21 @@ def _normal_residual_s(model: VehicleModel, mach: float, q_s: float, t_a0: float
 
 
 @_kernel
+def normal_terms_s(model: VehicleModel, atm_table: AtmosphereTable, h: float, V: float, m: float, pi_a: float,
+                   pi_r: float, n: float, radius: float, flat_earth: bool) -> tuple:
+    """What the normal-force residual of :func:`alpha_for_load_factor_s` needs at a state:
+    Mach [1], q S [N], the air-breather thrust at α_min and at α_max and the rocket
+    thrust at the throttles [N], and the force n m g to reach [N]."""
+    temperature, pressure, density, sound = atmosphere_s(atm_table, h)
+    mach = V / sound
+    q_s = 0.5 * density * V * V * model.area
+    t_a0 = pi_a * airbreather_s(model, mach, V, h, model.alpha_min, temperature, pressure, density, sound)[0]
+    t_a1 = pi_a * airbreather_s(model, mach, V, h, model.alpha_max, temperature, pressure, density, sound)[0]
+    t_r = pi_r * rocket_s(model, pressure)[0]
+    return mach, q_s, t_a0, t_a1, t_r, n * m * gravity_s(h, radius, flat_earth)
+
+
+@_kernel
 def _illinois_s(model: VehicleModel, mach: float, q_s: float, t_a0: float, t_a1: float, t_r: float, need: float,
                 a: float, b: float, fa: float, fb: float, sense: float) -> float:
     """Root of ``sense × residual`` in [a, b] where it goes from < 0 (at a) to ≥ 0 (at b)."""
@@ -752,15 +768,9 @@ def alpha_for_load_factor_s(model: VehicleModel, atm_table: AtmosphereTable, h: 
     is returned, i.e. α_max when n lies above n(α) everywhere and n(α) increases, α_min
     when below.
     """
-    temperature, pressure, density, sound = atmosphere_s(atm_table, h)
-    mach = V / sound
-    q_s = 0.5 * density * V * V * model.area
+    mach, q_s, t_a0, t_a1, t_r, need = normal_terms_s(model, atm_table, h, V, m, pi_a, pi_r, n, radius, flat_earth)
     a0 = model.alpha_min
     a1 = model.alpha_max
-    t_a0 = pi_a * airbreather_s(model, mach, V, h, a0, temperature, pressure, density, sound)[0]
-    t_a1 = pi_a * airbreather_s(model, mach, V, h, a1, temperature, pressure, density, sound)[0]
-    t_r = pi_r * rocket_s(model, pressure)[0]
-    need = n * m * gravity_s(h, radius, flat_earth)
 
     points = int(math.ceil((a1 - a0) / ALPHA_SCAN_STEP)) + 1
     if points < 3:
