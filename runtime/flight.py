@@ -14,6 +14,7 @@ import hashlib
 import math
 import os
 import warnings
+from collections import OrderedDict
 from typing import Iterable, NamedTuple
 
 import numpy as np
@@ -50,7 +51,7 @@ TRAJECTORY_VARIABLES = {
 
 #: Columns of the kernel's records.
 _REC = ("t", "h", "V", "gamma", "m", "range", "fuel_volume_used", "cost", "E", "alpha", "pi_a", "pi_r", "n", "q",
-        "phase", "out_of_table", "passed", "mach")
+        "phase", "out_of_table", "passed", "mach", "flying")
 
 TRANSITION_MODES = ("auto", "table", "track")
 
@@ -226,17 +227,24 @@ class Guidance:
         self.atmosphere = Atmosphere.us76()
         self.table_sha256 = _file_sha256(self.table)
         self._vehicles: dict[str, Vehicle] = {}
-        self._guides: dict[tuple, Guide] = {}
+        self._guides: "OrderedDict[tuple, Guide]" = OrderedDict()
 
     def vehicle(self, name: str) -> Vehicle:
         if name not in self._vehicles:
             self._vehicles[name] = load_vehicle(name)
         return self._vehicles[name]
 
+    #: Resolved tables kept (the most recently used; one per K, pair and mode).
+    GUIDES_KEPT = 32
+
     def guide(self, K: float, pair, mode: str) -> Guide:
         key = (float(K), pair, mode)
-        if key not in self._guides:
+        if key in self._guides:
+            self._guides.move_to_end(key)
+        else:
             self._guides[key] = resolve_guide(self.table, K, pair, mode)
+            while len(self._guides) > self.GUIDES_KEPT:
+                self._guides.popitem(last=False)
         return self._guides[key]
 
     def fly(self, mission=None, n1: float | None = None, n2: float | None = None, *, transitions: str = "auto",
@@ -302,7 +310,7 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0) -> dict:
                     else energy[-1]
                 E0 = max(E_d - 0.1 * (Ebar - E_d), 0.5 * (lower + E_d) if rank > 0 else energy[0])
                 E1 = min(Ebar + 3.0 * (Ebar - E0), 0.5 * (Ebar + upper) if upper < energy[-1] else energy[-1])
-                if not guide_at(guide, E0, float(m), rank, gd):
+                if not guide_at(guide, E0, float(m), 0, gd):
                     continue
                 h = gd[0]
                 pot = h if flat else h * EARTH_RADIUS / (EARTH_RADIUS + h)
@@ -333,14 +341,21 @@ def _as_mission(mission, table: xr.Dataset) -> Mission:
     return load_mission(mission)
 
 
-def _check(table: xr.Dataset, mission: Mission, vehicle: Vehicle) -> None:
-    src = mission.source
+def _check_vehicle_name(table: xr.Dataset, mission: Mission) -> None:
     name = table.attrs["vehicle"]
     if mission.vehicle != name:
-        raise MissionError(f"{src}: vehicle={mission.vehicle!r}: the table is for vehicle {name!r}")
+        raise MissionError(f"{mission.source}: vehicle={mission.vehicle!r}: the table is for vehicle {name!r}")
+
+
+def _check(table: xr.Dataset, mission: Mission, vehicle: Vehicle) -> None:
+    """The mission and its vehicle against the table (the vehicle's name was checked
+    before the vehicle was loaded: :func:`_check_vehicle_name`)."""
+    src = mission.source
+    name = table.attrs["vehicle"]
     if vehicle.sha256 != table.attrs["vehicle_sha256"]:
-        raise TableError(f"table for {name!r} was built for a vehicle with sha256 {table.attrs['vehicle_sha256'][:16]}…,"
-                         f" but {vehicle.source} has sha256 {vehicle.sha256[:16]}…: rebuild the table")
+        raise TableError(f"{table.attrs.get('path', '<table>')}: vehicle_sha256={table.attrs['vehicle_sha256'][:16]}...: "
+                         f"expected {vehicle.sha256[:16]}..., the sha256 of vehicle {name!r} ({vehicle.source}); "
+                         "the table was built for another vehicle, or another version of it: rebuild the table")
     flat_table = table.attrs["earth_model"] == "flat"
     if mission.flat_earth != flat_table:
         raise MissionError(f"{src}: flat_earth={mission.flat_earth!r}: the table was built on a "
@@ -423,6 +438,7 @@ class _Job(NamedTuple):
 def _prepare(gd: "Guidance", mission, n1, n2, transitions, settings) -> _Job:
     table = gd.table
     mission = _as_mission(mission, table)
+    _check_vehicle_name(table, mission)  # before loading the vehicle, so the message names the mission file
     vehicle = gd.vehicle(mission.vehicle)
     _check(table, mission, vehicle)
     if transitions not in TRANSITION_MODES:
@@ -473,10 +489,10 @@ def _record(job: _Job) -> tuple:
 def _climb(guide, model, atm, p, y0, E_stop, zoom):
     """Fly from the start to E_stop, growing the record buffer as the flight needs."""
     rec = np.empty((_BUFFER_ROWS, len(_REC)))
-    k, y, t, phase, passed, alpha, oot = 0, y0, 0.0, 0, 0, 0.0, -1
+    k, y, t, phase, passed, flying, alpha, oot = 0, y0, 0.0, 0, 0, -1, 0.0, -1
     while True:
-        k, reason, phase, passed, alpha, o = fly_segment(guide, model, atm.table, p, y, t, phase, passed, alpha,
-                                                         E_stop, zoom, rec, k)
+        k, reason, phase, passed, alpha, o, flying = fly_segment(guide, model, atm.table, p, y, t, phase, passed,
+                                                                 flying, alpha, E_stop, zoom, rec, k)
         if o >= 0 and oot < 0:
             oot = o
         if STOP_REASONS[reason] != "buffer_full":
@@ -484,7 +500,7 @@ def _climb(guide, model, atm, p, y0, E_stop, zoom):
         # go on from the last row written (the state before the step not taken)
         k -= 1
         y, t, alpha = rec[k, 1:8].copy(), rec[k, 0], rec[k, 9]
-        phase, passed = int(rec[k, 14]), int(rec[k, 16])
+        phase, passed, flying = int(rec[k, 14]), int(rec[k, 16]), int(rec[k, 18])
         rec = np.concatenate([rec, np.empty_like(rec)])
 
 
@@ -509,14 +525,14 @@ def _terminal(guide, model, atm, p, rec, k, zoom, E_end, mission, s, oot):
             trial[0] = row
             n0, passed, alpha, o1 = 1, int(row[16]), row[9], -1
         else:
-            n0, reason, phase, passed, alpha, o1 = fly_segment(
-                guide, model, atm.table, p, row[1:8].copy(), row[0], int(row[14]), int(row[16]), row[9], E_z, zoom,
-                trial, 0)
+            n0, reason, phase, passed, alpha, o1, _ = fly_segment(
+                guide, model, atm.table, p, row[1:8].copy(), row[0], int(row[14]), int(row[16]), int(row[18]),
+                row[9], E_z, zoom, trial, 0)
             if reason != 0:
                 return math.nan, i, 0, -1
         last = trial[n0 - 1]
-        n1, reason, _, _, _, o2 = fly_segment(guide, model, atm.table, p, last[1:8].copy(), last[0], 3, passed,
-                                              alpha, math.inf, zoom, trial, n0 - 1)
+        n1, reason, _, _, _, o2, _ = fly_segment(guide, model, atm.table, p, last[1:8].copy(), last[0], 3, passed,
+                                                 -1, alpha, math.inf, zoom, trial, n0 - 1)
         if reason != 0:
             return math.nan, i, 0, -1
         o = o1 if o1 >= 0 else o2
@@ -611,7 +627,7 @@ def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
     phases = rec[:, _REC.index("phase")]
     # the choice made at each jump passed: its transition flown, or tracked straight through
     attrs["transitions_flown"] = int(np.sum((phases[1:] == 1) & (phases[:-1] != 1)) + (phases[0] == 1))
-    attrs["jumps_tracked_through"] = int(last[_REC.index("passed")]) - attrs["transitions_flown"]
+    attrs["jumps_tracked_through"] = bin(int(last[_REC.index("passed")])).count("1") - attrs["transitions_flown"]
     return attrs
 
 

@@ -33,6 +33,9 @@ PHASES = ("branch", "departure", "rejoin", "terminal")
 #: Why a flight segment stopped.
 STOP_REASONS = ("end", "fuel_exhausted", "ground", "envelope", "time_limit", "ceiling", "buffer_full")
 
+#: Least altitude the tracking law is asked to hold. [m]
+_GROUND_CLEARANCE = 10.0
+
 #: Time constant of the energy-rate filter of the tracking law. [s]
 _EDOT_TAU = 2.0
 
@@ -104,24 +107,43 @@ def _jump_energy(g, s, j, w):
 
 
 @jit
-def _stretch(g, E, j, w):
-    """Number of jumps at or below E on the path at mass weight (j, w)."""
-    c = 0
+def _query_slots(g, E, j, w, passed):
+    """Bit masks of the jump slots a query sees at mass weight (j, w): those that exist
+    there, and those below it (at or below E, or flown through already: ``passed``)."""
+    exist = 0
+    below = 0
     for s in range(g.jump_E.shape[0]):
         e = _jump_energy(g, s, j, w)
-        if not math.isnan(e) and e <= E:
-            c += 1
-    return c
+        if math.isnan(e):
+            continue
+        exist |= 1 << s
+        if e <= E or (passed >> s) & 1:
+            below |= 1 << s
+    return exist, below
 
 
 @jit
-def _node_stretch(g, i, j):
-    c = 0
+def _node_slots(g, i, j):
+    """The same masks at table node (energy i, mass j)."""
+    exist = 0
+    below = 0
     for s in range(g.jump_E.shape[0]):
         e = g.jump_E[s, j]
-        if not math.isnan(e) and e <= g.energy[i]:
-            c += 1
-    return c
+        if math.isnan(e):
+            continue
+        exist |= 1 << s
+        if e <= g.energy[i]:
+            below |= 1 << s
+    return exist, below
+
+
+@jit
+def _bits(x):
+    n = 0
+    while x:
+        n += x & 1
+        x >>= 1
+    return n
 
 
 @jit
@@ -136,11 +158,12 @@ def guide_at(g, E, m, passed, out):
     m : float
         Mass. [kg]
     passed : int
-        Jumps already flown: the query is on stretch max(jumps below E, passed), so that a
-        transition that loses energy after Ē keeps the new branch's guidance.
+        Bit mask of the jump slots flown through already: they count as below the query
+        whatever E, so that a transition that loses energy after Ē keeps the new
+        branch's guidance.
     out : ndarray, shape (9,)
         Filled with h*, dh*/dE, P*, Φ*, fuel flow*, π_a, π_r [m, 1, m s-1, kg s-1, kg s-1,
-        1, 1] and the stretch number; entry 8 is 1 where (E, m) is outside the table.
+        1, 1] and the number of jumps below; entry 8 is 1 where (E, m) is outside the table.
 
     Returns
     -------
@@ -153,7 +176,7 @@ def guide_at(g, E, m, passed, out):
     wm = (1.0 / m - g.inv_mass[j]) / (g.inv_mass[j + 1] - g.inv_mass[j])
     we = min(max(we, 0.0), 1.0)
     wm = min(max(wm, 0.0), 1.0)
-    c = max(_stretch(g, E, j, wm), passed)
+    q_exist, q_below = _query_slots(g, E, j, wm, passed)
     # h on the two energy columns (for the slope) and the other variables bilinearly
     h_c0 = h_c1 = w_c0 = w_c1 = 0.0
     a_h = a_p = a_phi = a_ff = 0.0
@@ -164,10 +187,13 @@ def guide_at(g, E, m, passed, out):
         for b in range(2):
             ii = i + a
             jj = j + b
-            d = c - _node_stretch(g, ii, jj)
+            # the jumps on which node and query disagree (where both have the jump): none,
+            # the node's optimum is the query's maximum; one, the node's other maximum
+            n_exist, n_below = _node_slots(g, ii, jj)
+            d = _bits((q_below ^ n_below) & q_exist & n_exist)
             if d == 0:
                 br = 0
-            elif d == 1 or d == -1:
+            elif d == 1:
                 br = 1
             else:
                 continue
@@ -215,49 +241,52 @@ def guide_at(g, E, m, passed, out):
     out[4] = a_ff
     out[5] = pa
     out[6] = pr
-    out[7] = c
+    out[7] = _bits(q_below)
     out[8] = 1.0 if (e_out or m_out) else 0.0
     return True
 
 
 @jit
-def next_jump(g, E, m, passed):
-    """The next jump ahead of a flight on stretch ``passed``: (slot, Ē, kind, pair row at the
-    query mass: ok, n1, n2, departure energy, V̄, rejoin energy); slot −1 if none."""
+def jump_at(g, s, m):
+    """Jump slot s at mass m: (Ē, kind, the pair row: ok, n1, n2, departure energy, V̄,
+    rejoin energy); Ē is NaN where the slot has no jump at this mass."""
     j, _ = _cell(g.inv_mass, 1.0 / m)
     wm = (1.0 / m - g.inv_mass[j]) / (g.inv_mass[j + 1] - g.inv_mass[j])
     wm = min(max(wm, 0.0), 1.0)
-    # the (passed)-th jump in energy order, by repeated selection (a handful of slots)
+    none = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if s < 0:
+        return math.nan, 0, none
+    e = _jump_energy(g, s, j, wm)
+    kind = g.jump_kind[s, j] if g.jump_kind[s, j] > 0 else g.jump_kind[s, j + 1]
+    a = g.pairs[s, j]
+    b = g.pairs[s, j + 1]
+    if a[_OK] > 0.5 and b[_OK] > 0.5 and a[_N1] == b[_N1] and a[_N2] == b[_N2]:
+        return e, kind, (1.0, a[1] + (b[1] - a[1]) * wm, a[2] + (b[2] - a[2]) * wm, a[3] + (b[3] - a[3]) * wm,
+                         a[4] + (b[4] - a[4]) * wm, a[5] + (b[5] - a[5]) * wm)
+    if a[_OK] > 0.5 and wm < 0.5:
+        return e, kind, (a[0], a[1], a[2], a[3], a[4], a[5])
+    if b[_OK] > 0.5 and wm >= 0.5:
+        return e, kind, (b[0], b[1], b[2], b[3], b[4], b[5])
+    return e, kind, none
+
+
+@jit
+def next_jump(g, m, passed):
+    """The lowest jump at mass m not flown through yet (``passed``: bit mask of slots):
+    (slot, Ē, kind, pair row as :func:`jump_at`); slot −1 if none."""
+    j, _ = _cell(g.inv_mass, 1.0 / m)
+    wm = (1.0 / m - g.inv_mass[j]) / (g.inv_mass[j + 1] - g.inv_mass[j])
+    wm = min(max(wm, 0.0), 1.0)
     best = -1
     best_E = math.inf
-    floor = -math.inf
-    floor_slot = -1
-    for _ in range(passed + 1):
-        best = -1
-        best_E = math.inf
-        for s in range(g.jump_E.shape[0]):
-            e = _jump_energy(g, s, j, wm)
-            if math.isnan(e):
-                continue
-            if (e > floor or (e == floor and s > floor_slot)) and e < best_E:
-                best, best_E = s, e
-        if best < 0:
-            break
-        floor, floor_slot = best_E, best
-    none = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if best < 0:
-        return -1, math.inf, 0, none
-    kind = g.jump_kind[best, j] if g.jump_kind[best, j] > 0 else g.jump_kind[best, j + 1]
-    a = g.pairs[best, j]
-    b = g.pairs[best, j + 1]
-    if a[_OK] > 0.5 and b[_OK] > 0.5 and a[_N1] == b[_N1] and a[_N2] == b[_N2]:
-        return best, best_E, kind, (1.0, a[1] + (b[1] - a[1]) * wm, a[2] + (b[2] - a[2]) * wm,
-                                    a[3] + (b[3] - a[3]) * wm, a[4] + (b[4] - a[4]) * wm, a[5] + (b[5] - a[5]) * wm)
-    if a[_OK] > 0.5 and wm < 0.5:
-        return best, best_E, kind, (a[0], a[1], a[2], a[3], a[4], a[5])
-    if b[_OK] > 0.5 and wm >= 0.5:
-        return best, best_E, kind, (b[0], b[1], b[2], b[3], b[4], b[5])
-    return best, best_E, kind, none
+    for s in range(g.jump_E.shape[0]):
+        if (passed >> s) & 1:
+            continue
+        e = _jump_energy(g, s, j, wm)
+        if not math.isnan(e) and e < best_E:
+            best, best_E = s, e
+    e, kind, row = jump_at(g, best, m)
+    return best, best_E, kind, row
 
 
 # --------------------------------------------------------------------------------------
@@ -366,7 +395,7 @@ def _branch_angle(g, model, atm, p, y, alpha, passed, gd):
 
 
 @jit
-def _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, out_of_table, passed):
+def _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, out_of_table, passed, flying):
     """Record row k (the columns of :func:`fly_segment`'s ``rec``); ``fo`` the forces there."""
     rec[k, 0] = t
     for q in range(7):
@@ -381,10 +410,11 @@ def _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, out_of_table, passed):
     rec[k, 15] = out_of_table
     rec[k, 16] = passed
     rec[k, 17] = fo[0]
+    rec[k, 18] = flying
 
 
 @jit
-def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom, rec, k0):
+def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_stop, zoom, rec, k0):
     """Fly from a state until E reaches ``E_stop`` (or a failure), recording every step.
 
     Parameters
@@ -397,8 +427,12 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom,
         (h, V, γ, m, range, fuel volume, cost). [m, m s-1, rad, kg, m, m3, kg or s]
     t0 : float
         [s]
-    phase0, passed0 : int
-        Phase (:data:`PHASES`) and jumps flown so far.
+    phase0 : int
+        Phase (:data:`PHASES`).
+    passed0 : int
+        Bit mask of the jump slots flown (or tracked) through so far.
+    flying0 : int
+        Slot of the jump whose transition is being flown (phases 1, 2), else −1.
     alpha0 : float
         Angle of attack to start the α search from. [rad]
     E_stop : float
@@ -408,17 +442,18 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom,
         altitude ``zoom[1]``; a pull-up at the constant load factor ``zoom[2]`` until the
         load factor needed to level off at the target altitude on a circular arc falls
         to ``zoom[3]``, then that arc; stops at the target altitude. [-, m, 1, 1]
-    rec : ndarray, shape (n_rec, 18)
+    rec : ndarray, shape (n_rec, 19)
         Records: t, h, V, γ, m, range, volume, cost, E, α, π_a, π_r, n, q, phase,
-        out-of-table, jumps passed, Mach.
+        out-of-table, the passed-jumps mask, Mach, the slot being flown.
     k0 : int
         First record row to write.
 
     Returns
     -------
-    (k, reason, phase, passed, alpha, out_of_table_first)
-        Rows written up to (excluding) k; :data:`STOP_REASONS` code; the phase, jumps
-        passed and α at the end; the first row flagged outside the table (−1: none).
+    (k, reason, phase, passed, alpha, out_of_table_first, flying)
+        Rows written up to (excluding) k; :data:`STOP_REASONS` code; the phase, the
+        passed-jumps mask and α at the end; the first row flagged outside the table (−1:
+        none); the slot being flown at the end.
     """
     y = y0.copy()
     ynew = np.empty(7)
@@ -431,6 +466,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom,
     t = t0
     phase = phase0
     passed = passed0
+    flying = flying0
     alpha = alpha0
     k = k0
     oot_first = -1
@@ -486,7 +522,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom,
         if phase == 2:
             # the rejoin: γ has crossed the joined branch's path angle (rising through it
             # after a dive's pull-up, falling after a climb's push-over): track from here
-            slot, Ebar, kind, row = next_jump(g, E, m, passed - 1)
+            Ebar, kind, row = jump_at(g, flying, m)
             d0 = gamma - _branch_angle(g, model, atm, p, y, alpha, passed, gd)
             if kind == 0 or (kind != 2 and d0 >= 0.0) or (kind == 2 and d0 <= 0.0):
                 phase = 0
@@ -500,10 +536,12 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom,
                 pulled = True
             n_cmd = need if pulled else zoom[2]
         elif phase == 1 or phase == 2:
-            slot, Ebar, kind, row = next_jump(g, E, m, passed - (1 if phase == 2 else 0))
+            Ebar, kind, row = jump_at(g, flying, m)
             n_cmd = row[_N1] if phase == 1 else row[_N2]
         else:
-            h_ref = gd[0]
+            # where the table's path runs on the ground, keep a little above it: a tracking
+            # law undershoots its reference by a metre or so
+            h_ref = max(gd[0], _GROUND_CLEARANCE)
             if p.min_altitude > -1e30:
                 h_ref = max(h_ref, p.min_altitude)
             if p.max_mach < 1e30:
@@ -518,7 +556,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom,
         dt = dt_full
         fo_k1 = _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, ynew)
         have_k1 = True
-        _write_row(rec, k, t, y, E, alpha, pa, pr, fo_k1, phase, gd[8], passed)
+        _write_row(rec, k, t, y, E, alpha, pa, pr, fo_k1, phase, gd[8], passed, flying)
         k += 1
         E_new = energy_of(ynew[0], ynew[1], p.radius, p.flat_earth)
         # events within the step: the earliest is landed on with one partial step
@@ -529,13 +567,13 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom,
             frac = (E_stop - E) / (E_new - E)
             event = 1
         if phase == 0 and p.fly_transitions:
-            slot, Ebar, kind, row = next_jump(g, E, m, passed)
+            slot, Ebar, kind, row = next_jump(g, m, passed)
             if slot >= 0 and row[_OK] > 0.5 and E < row[_DEP] <= E_new and E_new < Ebar:
                 f = (row[_DEP] - E) / (E_new - E)
                 if f < frac:
                     frac, event = f, 2
         elif phase == 1:
-            slot, Ebar, kind, row = next_jump(g, E, m, passed)
+            Ebar, kind, row = jump_at(g, flying, m)
             if E < Ebar <= E_new:
                 f = (Ebar - E) / (E_new - E)
                 if f < frac:
@@ -575,15 +613,18 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom,
             break
         if event == 2:
             phase = 1
+            flying = slot
         elif event == 3:
             phase = 2
-            passed += 1
+            passed |= 1 << flying
         elif phase == 0:
-            # passing a jump while tracking it through
+            # passing jumps while tracking through them
             E = energy_of(y[0], y[1], p.radius, p.flat_earth)
-            slot, Ebar, kind, row = next_jump(g, E, y[3], passed)
-            if slot >= 0 and E >= Ebar:
-                passed += 1
+            while True:
+                slot, Ebar, kind, row = next_jump(g, y[3], passed)
+                if slot < 0 or E < Ebar:
+                    break
+                passed |= 1 << slot
     # the final state as the last record
     if k < n_rec:
         h, V, gamma, m = y[0], y[1], y[2], y[3]
@@ -592,9 +633,9 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, alpha0, E_stop, zoom,
         pa = gd[5] if ok else 0.0
         pr = gd[6] if ok else 0.0
         fo = forces_s(model, atm, h, V, m, alpha, pa, pr, p.radius, p.flat_earth)
-        _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, gd[8] if ok else 1.0, passed)
+        _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, gd[8] if ok else 1.0, passed, flying)
         k += 1
-    return k, reason, phase, passed, alpha, oot_first
+    return k, reason, phase, passed, alpha, oot_first, flying
 
 
 @jit
