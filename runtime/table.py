@@ -61,7 +61,9 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
     ------
     TableError
         If the file is missing, is not netCDF, is truncated, is not a table of this
-        format, lacks a variable, or has an energy axis that is not increasing.
+        format, lacks an attribute or a variable, has an energy, mass or K axis that is
+        not finite and strictly increasing, or a value that is not finite at a node
+        whose ``valid`` flag is 1. The message is one line naming the file.
     """
     p = Path(path)
     if not p.exists() and "/" not in str(path) and not str(path).endswith(".nc"):
@@ -71,18 +73,23 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
         if not shipped.is_file():
             raise TableError(f"{path}: no such table file, and no shipped table of that name")
         p = shipped
+    if p.is_dir():
+        raise TableError(f"{p}: is a directory, not a table file")
     if not p.is_file():
         raise TableError(f"{p}: no such table file")
     try:
         with xr.open_dataset(p, engine="netcdf4") as src:
             ds = src.load()
     except Exception as exc:  # netCDF4 raises OSError, RuntimeError or ValueError for bad files
-        raise TableError(f"{p}: not a readable netCDF table ({type(exc).__name__}: {exc})") from None
+        reason = " ".join(str(exc).split())  # one line
+        raise TableError(f"{p}: not a readable netCDF table ({type(exc).__name__}: {reason})") from None
     fmt = ds.attrs.get("table_format")
     if fmt is None:
         raise TableError(f"{p}: not an eclimb energy-state table (no table_format attribute)")
-    if int(fmt) != TABLE_FORMAT:
-        raise TableError(f"{p}: table_format={fmt!r}; this eclimb reads format {TABLE_FORMAT}")
+    if isinstance(fmt, (np.generic, np.ndarray)) and np.size(fmt) == 1:
+        fmt = np.ravel(fmt)[0].item()  # netCDF attributes come back as numpy scalars or 1-element arrays
+    if isinstance(fmt, bool) or not isinstance(fmt, (int, float)) or fmt != TABLE_FORMAT:
+        raise TableError(f"{p}: table_format={_show(fmt)}; expected {TABLE_FORMAT}, the format this eclimb reads")
     for name in REQUIRED_ATTRS:
         if name not in ds.attrs:
             raise TableError(f"{p}: attribute {name!r} is missing")
@@ -90,13 +97,47 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
         if name not in ds.variables:
             raise TableError(f"{p}: variable {name!r} is missing")
     for axis in ("energy", "mass", "K"):
+        if axis not in ds.variables:  # a dimension without its coordinate would read as 0, 1, 2, ...
+            raise TableError(f"{p}: variable {axis!r} (the {axis} axis) is missing")
         values = ds[axis].values
-        if values.size == 0 or not np.all(np.isfinite(values)):
-            raise TableError(f"{p}: axis {axis!r} is empty or not finite")
-        if values.size > 1 and not np.all(np.diff(values) > 0):
-            raise TableError(f"{p}: axis {axis!r} is not strictly increasing")
+        if values.size == 0:
+            raise TableError(f"{p}: axis {axis!r} is empty; expected at least one value")
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            i = int(bad[0])
+            raise TableError(f"{p}: axis {axis!r} has {_show(values[i])} at index {i}; expected finite values")
+        bad = np.flatnonzero(np.diff(values) <= 0)
+        if bad.size:
+            i = int(bad[0])
+            raise TableError(f"{p}: axis {axis!r} has {_show(values[i + 1])} at index {i + 1} after "
+                             f"{_show(values[i])}; expected strictly increasing values")
+    _check_finite_where_valid(p, ds)
     ds.attrs["path"] = str(p)
     return ds
+
+
+def _show(value) -> str:
+    """A value for a message, without numpy's type names (``nan``, not ``np.float64(nan)``)."""
+    if isinstance(value, np.generic):
+        value = value.item()
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _check_finite_where_valid(p: Path, ds: xr.Dataset) -> None:
+    """Every float branch variable is finite wherever ``valid`` says the node has an optimum."""
+    dims = ds["valid"].dims
+    valid = ds["valid"].values > 0
+    for name in REQUIRED_VARIABLES:
+        da = ds[name]
+        if da.dims != dims or da.dtype.kind != "f":
+            continue
+        bad = np.argwhere(valid & ~np.isfinite(da.values))
+        if bad.size:
+            at = dict(zip(dims, (int(i) for i in bad[0])))
+            where = ", ".join(f"{d}={ds[d].values[i]:.6g}" if d in ds.variables else f"{d}[{i}]" for d, i in at.items())
+            raise TableError(f"{p}: variable {name!r} is {_show(da.values[tuple(bad[0])])} at {where}, where "
+                             f"valid=1; expected a finite value wherever valid is 1")
 
 
 def _bracket(axis: np.ndarray, q: np.ndarray):
@@ -200,6 +241,8 @@ def lookup(table: xr.Dataset, E, m, K=0.0, variables=("V", "h", "P_over_Phi", "p
     for a in range(m_idx.shape[0]):
         m_lin[a] = np.where(m_idx[a] == jm, 1.0 - wm, 0.0) + np.where(m_idx[a] == jm + 1, wm, 0.0)
     out = {name: np.zeros(E.size) for name in names}
+    wsum = {name: np.zeros(E.size) for name in names}
+    dropped = {name: np.zeros(E.size, dtype=bool) for name in names}
     best_w = np.full(E.size, -np.inf)
     one_vertex = np.ones(E.size, dtype=bool)  # every node used has the same throttle vertex
     first_vertex = None
@@ -219,7 +262,17 @@ def lookup(table: xr.Dataset, E, m, K=0.0, variables=("V", "h", "P_over_Phi", "p
                 if name in LABELS:  # labels come from the nearest column, never averaged
                     out[name] = np.where(nearest, col[name], out[name])
                 else:
-                    out[name] = out[name] + np.where(w != 0.0, w * col[name], 0.0)
+                    has = (w != 0.0) & np.isfinite(col[name])
+                    out[name] = out[name] + np.where(has, w * col[name], 0.0)
+                    wsum[name] = wsum[name] + np.where(has, w, 0.0)
+                    dropped[name] |= (w != 0.0) & ~has
+    for name in names:
+        if name not in LABELS:
+            # a column without the query's maximum (another count of jumps below E, no
+            # second maximum there): the others, renormalised, rather than NaN
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out[name] = np.where(dropped[name], np.where(wsum[name] != 0.0, out[name] / wsum[name], np.nan),
+                                     out[name])
     if "P_over_Phi" in wanted:
         # where a throttle vertex changes among the nodes Phi jumps: interpolate the ratio
         out["P_over_Phi"] = np.where(one_vertex, out["P"] / out["Phi"], out["P_over_Phi"])

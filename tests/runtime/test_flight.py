@@ -332,6 +332,25 @@ def test_table_for_another_vehicle_version(mission_f4):
         eclimb.fly(table, mission_f4)
 
 
+def test_stale_table_names_the_file_and_both_hashes(mission_f4, f4):
+    table = eclimb.open_table("f4").copy()
+    table.attrs["vehicle_sha256"] = "0" * 64
+    with pytest.raises(eclimb.TableError) as info:
+        eclimb.fly(table, mission_f4)
+    message = str(info.value)
+    assert message.splitlines() == [message]
+    assert message.startswith(f"{table.attrs['path']}: vehicle_sha256=0000000000000000...: ")
+    assert f"expected {f4.sha256[:16]}..., the sha256 of vehicle 'f4' ({f4.source})" in message
+
+
+def test_mission_for_an_unknown_vehicle_names_the_mission(gd_f4, mission_f4):
+    """The vehicle's name is checked against the table before the vehicle is loaded, so
+    the refusal is the mission's (naming its file), not "no such vehicle"."""
+    with pytest.raises(eclimb.MissionError) as info:
+        eclimb.fly(gd_f4, mission_f4.replace(vehicle="f5"))
+    assert str(info.value) == f"{mission_f4.source}: vehicle='f5': the table is for vehicle 'f4'"
+
+
 def test_omega_gamma_mismatch_warns_and_flies(gd_ssto, mission_ssto):
     mission = _with_start(mission_ssto, latitude_deg=30.0)
     with pytest.warns(UserWarning, match="Omega_gamma"):

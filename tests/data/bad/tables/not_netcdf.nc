@@ -1,0 +1,1 @@
+This is a text file with a .nc name: not a netCDF table.
