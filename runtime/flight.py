@@ -338,7 +338,15 @@ def _as_mission(mission, table: xr.Dataset) -> Mission:
         return mission
     if isinstance(mission, dict):
         return Mission.from_dict(mission)
-    return load_mission(mission)
+    if isinstance(mission, (str, os.PathLike)):
+        return load_mission(mission)
+    raise MissionError(f"mission={_short(mission)}: expected a Mission, a mission file's path or its dict "
+                       f"(got {type(mission).__name__})")
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _check_vehicle_name(table: xr.Dataset, mission: Mission) -> None:

@@ -95,3 +95,14 @@ def test_batch_of_only_refused_cases(guidance):
 def test_empty_batch(guidance):
     out = eclimb.fly_batch(guidance, [])
     assert out.sizes["case"] == 0
+
+
+def test_a_mission_of_the_wrong_type_is_refused_not_a_traceback():
+    """Something that is no mission (a list, a number) is a refused case with its reason."""
+    ds = eclimb.fly_batch("ssto", [[1, 2], 3.0, eclimb.default_mission("ssto")])
+    status = list(ds.status.values)
+    assert status[0].startswith("error:") and "expected a Mission" in status[0] and "list" in status[0]
+    assert status[1].startswith("error:") and "float" in status[1]
+    assert status[2] == "ok"
+    with pytest.raises(eclimb.MissionError, match="expected a Mission"):
+        eclimb.fly("f4", 42)
