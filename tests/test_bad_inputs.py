@@ -230,7 +230,7 @@ def test_mission_bases_are_valid(base, table):
 # Every case, every entry point
 
 
-@pytest.mark.parametrize("case, how, use, passes", _params())
+@pytest.mark.parametrize("case, how, use, passes", list(_params()))
 def test_bad_input(case, how, use, passes, case_files, out, capfd):
     path = case_files[case["id"]]
     error = ERRORS[case["error"]]
