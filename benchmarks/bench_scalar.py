@@ -25,15 +25,7 @@ import time
 
 import numpy as np
 
-
-def _best(fn, repeat, number):
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(number):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / number)
-    return best
+from bench_eom import _best  # the same timer (run as a script, benchmarks/ is on sys.path)
 
 
 def main(argv=None) -> None:

@@ -19,8 +19,9 @@ import time
 import numpy as np
 
 import eclimb
-from eclimb.pipeline.energy_state import BRANCH_VARIABLES, make_problem
-from eclimb.pipeline.transitions import TRANSITION_STATUS, column_transitions
+from eclimb.pipeline.build import mass_transitions, table_column_inputs
+from eclimb.pipeline.energy_state import make_problem
+from eclimb.pipeline.transitions import TRANSITION_STATUS
 
 
 def _column(name: str):
@@ -30,13 +31,12 @@ def _column(name: str):
     build = time.perf_counter() - t0
     pb = make_problem(v, objective=tab.attrs["objective"], flat_earth=tab.attrs["earth_model"] == "flat",
                       omega_gamma=tab.attrs["omega_gamma"])
-    c = tab.isel(mass=0, K=0)
-    slots = np.flatnonzero(np.isfinite(c.jump_E.values))
-    slots = slots[np.argsort(c.jump_E.values[slots])]
-    col = {k: np.repeat(np.moveaxis(c[k].values, 0, -1)[None], slots.size, 0) for k in BRANCH_VARIABLES}
-    jumps = {k: c[f"jump_{k}"].values[slots] for k in ("E", "V1", "V2", "gamma1", "gamma2", "kind", "h1", "h2")}
-    jumps["E_prev"] = np.r_[-np.inf, jumps["E"][:-1]]
-    return v, pb, tab, col, jumps, build
+    vals, jumps = table_column_inputs(tab, 0)
+
+    def fly(dt=1.0):  # the build's own transition stage for this column
+        return mass_transitions(pb, tab.energy.values, vals, jumps, tab.K.values, v.default_mass, dt=dt)
+
+    return v, tab, jumps, fly, build
 
 
 def main() -> None:
@@ -44,18 +44,17 @@ def main() -> None:
     parser.add_argument("--vehicles", nargs="+", default=["f4", "ssto"])
     args = parser.parse_args()
     for name in args.vehicles:
-        v, pb, tab, col, jumps, build = _column(name)
-        J = jumps["E"].size
+        v, tab, jumps, fly_column, build = _column(name)
+        J = jumps.E.size
         t0 = time.perf_counter()
-        r = column_transitions(pb, tab.energy.values, col, jumps, np.zeros(J), np.full(J, v.default_mass))
+        r = fly_column()
         fly = time.perf_counter() - t0
         ok = int(np.sum(r["status"] == 0))
         print(f"{name}: column at {v.default_mass:g} kg, K = 0: energy-state stage (with its transitions) {build:.1f} s;"
               f" {J} jump(s) x 9 pairs flown again alone in {fly:.1f} s, {ok} pairs ok")
         if name == "f4" and J:
             print("  F-4 dive, (n1, n2): departure energy [m] and excess time [s] at RK4 steps 0.25 / 0.5 / 1 s")
-            runs = {dt: column_transitions(pb, tab.energy.values, col, jumps, np.zeros(J), np.full(J, v.default_mass),
-                                           dt=dt) for dt in (0.25, 0.5, 1.0)}
+            runs = {dt: fly_column(dt) for dt in (0.25, 0.5, 1.0)}
             for a in range(3):
                 for b in range(3):
                     cells = []

@@ -138,7 +138,8 @@ def table_column_inputs(table: xr.Dataset, j: int) -> tuple[dict, Jumps]:
                        f["P_over_Phi2"], f["kind"], f["constraint1"], f["constraint2"])
 
 
-def mass_transitions(pb: Problem, energy: np.ndarray, vals: dict, jumps: Jumps, Ks: np.ndarray, mass: float) -> dict:
+def mass_transitions(pb: Problem, energy: np.ndarray, vals: dict, jumps: Jumps, Ks: np.ndarray, mass: float,
+                     dt: float = 1.0) -> dict:
     """Every jump of one mass flown with every (n1, n2) pair, all its K columns at once.
 
     Parameters
@@ -154,6 +155,8 @@ def mass_transitions(pb: Problem, energy: np.ndarray, vals: dict, jumps: Jumps, 
         [kg m-3]
     mass : float
         [kg]
+    dt : float
+        RK4 step of the arcs. [s]
 
     Returns
     -------
@@ -168,7 +171,7 @@ def mass_transitions(pb: Problem, energy: np.ndarray, vals: dict, jumps: Jumps, 
     jdict = {"E": E_sorted, "V1": jumps.V1[order], "V2": jumps.V2[order], "gamma1": jumps.gamma1[order],
              "gamma2": jumps.gamma2[order], "kind": jumps.kind[order], "h1": jumps.h1[order], "h2": jumps.h2[order],
              "E_prev": E_prev}
-    trans = column_transitions(pb, energy, per_jump, jdict, Ks[k_of], np.full(k_of.size, mass))
+    trans = column_transitions(pb, energy, per_jump, jdict, Ks[k_of], np.full(k_of.size, mass), dt=dt)
     # back to the order of `jumps`
     inverse = np.empty_like(order)
     inverse[order] = np.arange(order.size)

@@ -27,6 +27,7 @@ from .guidance import GUIDE_VARIABLES, PHASES, STOP_REASONS, Guide, Params, ener
 from .mission import Mission, MissionError, default_mission, load_mission
 from .table import TableError, open_table
 from .vehicle import Vehicle, load_vehicle
+from .vehicle_file import show_value
 
 __all__ = ["fly", "fly_batch", "Guidance", "FlightSettings", "TRAJECTORY_VARIABLES", "transition_choice"]
 
@@ -70,7 +71,7 @@ class FlightSettings(dict):
     (the default) chooses by the mission's end: 0.5 s for a target point, 1 s for an
     energy or an orbit. Measured (benchmarks/bench_fly.py): halving 1 s changes the ssto
     ascent's time and fuel by about 0.01 %; the F-4's zoom to its target point needs
-    0.5 s for that (1 s → 0.5 s: 0.24 %; 0.5 s → 0.25 s: 0.05 %);
+    0.5 s for that (1 s → 0.5 s: 0.37 %; 0.5 s → 0.25 s: 0.06 %);
     ``omega`` [rad s-1] and ``zeta`` the tracking loop's bandwidth and damping;
     ``max_correction_deg`` the limit of its altitude term; ``t_max`` [s];
     ``zoom_pull`` the terminal pull-up load factor and ``zoom_level`` the load factor of
@@ -340,13 +341,8 @@ def _as_mission(mission, table: xr.Dataset) -> Mission:
         return Mission.from_dict(mission)
     if isinstance(mission, (str, os.PathLike)):
         return load_mission(mission)
-    raise MissionError(f"mission={_short(mission)}: expected a Mission, a mission file's path or its dict "
+    raise MissionError(f"mission={show_value(mission)}: expected a Mission, a mission file's path or its dict "
                        f"(got {type(mission).__name__})")
-
-
-def _short(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _check_vehicle_name(table: xr.Dataset, mission: Mission) -> None:

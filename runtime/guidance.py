@@ -385,7 +385,7 @@ def alpha_warm(model, atm, h, V, m, pa, pr, n, alpha0, radius, flat_earth):
 @jit
 def _branch_angle(g, model, atm, p, y, alpha, passed, gd):
     """Path angle of the table's branch at state y, sin γ* = (dh*/dE) Ė / V, with Ė the
-    vehicle's own energy rate there (at α). [rad]"""
+    vehicle's own energy rate there (at α); ``gd`` is scratch for :func:`guide_at`. [rad]"""
     E = energy_of(y[0], y[1], p.radius, p.flat_earth)
     if not guide_at(g, E, y[3], passed, gd):
         return 0.0
@@ -463,6 +463,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     k4 = np.empty(7)
     tmp = np.empty(7)
     gd = np.zeros(9)
+    gd_branch = np.zeros(9)  # scratch of _branch_angle, so that gd keeps the step's guidance
     t = t0
     phase = phase0
     passed = passed0
@@ -523,10 +524,9 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
             # the rejoin: γ has crossed the joined branch's path angle (rising through it
             # after a dive's pull-up, falling after a climb's push-over): track from here
             Ebar, kind, row = jump_at(g, flying, m)
-            d0 = gamma - _branch_angle(g, model, atm, p, y, alpha, passed, gd)
+            d0 = gamma - _branch_angle(g, model, atm, p, y, alpha, passed, gd_branch)
             if kind == 0 or (kind != 2 and d0 >= 0.0) or (kind == 2 and d0 <= 0.0):
                 phase = 0
-            guide_at(g, E, m, passed, gd)
         # the guidance of the phase
         n_cmd = 1.0
         if phase == 3:

@@ -46,6 +46,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 from .constants import EARTH_RADIUS, G_STANDARD
 from .earth import coriolis_omega_gamma, energy_height
+from .vehicle_file import show_value
 
 __all__ = [
     "MissionError",
@@ -364,18 +365,13 @@ class Mission:
 # Validation
 
 
-def _show(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
-
-
 def _name(key: Any) -> str:
     key = str(key)
     return key if key.isprintable() and key else repr(key)  # keep every message on one line
 
 
 def _fail(source: str, path: str, value: Any, expected: str) -> NoReturn:
-    raise MissionError(f"{source}: {path}={_show(value)}: {expected}")
+    raise MissionError(f"{source}: {path}={show_value(value)}: {expected}")
 
 
 def _missing(source: str, path: str, expected: str) -> NoReturn:

@@ -18,6 +18,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .vehicle_file import show_value
+
 __all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "lookup", "table_encoding"]
 
 #: Version of the table layout written by the pipeline and read here.
@@ -89,7 +91,7 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
     if isinstance(fmt, (np.generic, np.ndarray)) and np.size(fmt) == 1:
         fmt = np.ravel(fmt)[0].item()  # netCDF attributes come back as numpy scalars or 1-element arrays
     if isinstance(fmt, bool) or not isinstance(fmt, (int, float)) or fmt != TABLE_FORMAT:
-        raise TableError(f"{p}: table_format={_show(fmt)}; expected {TABLE_FORMAT}, the format this eclimb reads")
+        raise TableError(f"{p}: table_format={show_value(fmt)}; expected {TABLE_FORMAT}, the format this eclimb reads")
     for name in REQUIRED_ATTRS:
         if name not in ds.attrs:
             raise TableError(f"{p}: attribute {name!r} is missing")
@@ -105,23 +107,15 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             i = int(bad[0])
-            raise TableError(f"{p}: axis {axis!r} has {_show(values[i])} at index {i}; expected finite values")
+            raise TableError(f"{p}: axis {axis!r} has {show_value(values[i])} at index {i}; expected finite values")
         bad = np.flatnonzero(np.diff(values) <= 0)
         if bad.size:
             i = int(bad[0])
-            raise TableError(f"{p}: axis {axis!r} has {_show(values[i + 1])} at index {i + 1} after "
-                             f"{_show(values[i])}; expected strictly increasing values")
+            raise TableError(f"{p}: axis {axis!r} has {show_value(values[i + 1])} at index {i + 1} after "
+                             f"{show_value(values[i])}; expected strictly increasing values")
     _check_finite_where_valid(p, ds)
     ds.attrs["path"] = str(p)
     return ds
-
-
-def _show(value) -> str:
-    """A value for a message, without numpy's type names (``nan``, not ``np.float64(nan)``)."""
-    if isinstance(value, np.generic):
-        value = value.item()
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _check_finite_where_valid(p: Path, ds: xr.Dataset) -> None:
@@ -136,7 +130,7 @@ def _check_finite_where_valid(p: Path, ds: xr.Dataset) -> None:
         if bad.size:
             at = dict(zip(dims, (int(i) for i in bad[0])))
             where = ", ".join(f"{d}={ds[d].values[i]:.6g}" if d in ds.variables else f"{d}[{i}]" for d, i in at.items())
-            raise TableError(f"{p}: variable {name!r} is {_show(da.values[tuple(bad[0])])} at {where}, where "
+            raise TableError(f"{p}: variable {name!r} is {show_value(da.values[tuple(bad[0])])} at {where}, where "
                              f"valid=1; expected a finite value wherever valid is 1")
 
 

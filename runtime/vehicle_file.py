@@ -52,9 +52,14 @@ class VehicleFileError(ValueError):
     """A vehicle file is malformed; the message names the file, field, value and expectation."""
 
 
-def _show(value: Any) -> str:
+def show_value(value: Any) -> str:
+    """A value for a one-line error message: its repr, shortened, without numpy's type
+    names (``nan``, not ``np.float64(nan)``)."""
+    if hasattr(value, "item") and getattr(value, "ndim", None) == 0:
+        value = value.item()
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
+
 
 
 class _Section:
@@ -77,7 +82,7 @@ class _Section:
         lead = f"{self.file}: field '{self.where(key)}'"
         if problem:
             lead += f": {problem}"
-        raise VehicleFileError(f"{lead}; got {_show(value)}, expected {expected}")
+        raise VehicleFileError(f"{lead}; got {show_value(value)}, expected {expected}")
 
     def has(self, key: str) -> bool:
         return key in self.data

@@ -205,7 +205,6 @@ def test_a_climb_transition_flies_n1_above_one_then_n2_below():
     slot_E = float(table.jump_E.values[10, j, k])
     assert np.isclose(jumps.E[sel], slot_E).any()
     pb = make_problem(v, objective="fuel", omega_gamma=float(table.attrs["omega_gamma"]))
-    assert table.transition_status.values[10, :, :, j, k].tolist().count([7, 7, 7]) >= 0
     shipped = table.transition_status.values[10, :, :, j, k]
     assert (shipped == TRANSITION_STATUS.index("dynamic_pressure_limit")).any()
     lifted = pb._replace(model=pb.model._replace(q_max=np.inf))
