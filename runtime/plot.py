@@ -9,9 +9,10 @@ import xarray as xr
 
 from .constants import EARTH_RADIUS, G_STANDARD
 
-__all__ = ["energy_state_path", "plot_flight"]
+__all__ = ["energy_state_path", "plot_closure", "plot_flight"]
 
 FT = 0.3048  # [m]
+LB = 0.45359237  # [kg]
 
 
 def energy_state_path(ds: xr.Dataset, guidance) -> tuple[np.ndarray, np.ndarray]:
@@ -72,3 +73,49 @@ def plot_flight(ds: xr.Dataset, guidance, path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_closure(ds: xr.Dataset, path=None):
+    """Take-off gross mass and empty mass of a sizing closure against K (the paper's
+    Fig. 2 form), each with its least value marked; written to ``path`` if given.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        What :func:`~eclimb.runtime.sizing.close_vehicle` returned.
+    path : str or path, optional
+        A file matplotlib writes; without it the figure is returned open.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    K = ds["K"].values
+    fig, axes = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+    for ax, name, label in ((axes[0], "gross_mass", "take-off gross mass W0"), (axes[1], "empty_mass", "empty mass")):
+        y = ds[name].values
+        ax.plot(K, y / 1e3, "o-", color="C0", label=label)
+        if np.isfinite(y).any():
+            i = int(np.nanargmin(y))
+            ax.plot(K[i], y[i] / 1e3, "*", ms=14, color="C3",
+                    label=f"least: {y[i] / 1e3:.1f} t at K = {K[i]:g} kg/m$^3$")
+        failed = ~np.isfinite(y)
+        if failed.any():
+            lo = np.nanmin(y) / 1e3 if np.isfinite(y).any() else 0.0
+            ax.plot(K[failed], np.full(failed.sum(), lo), "x", color="0.4", label="not closed (see status)")
+        ax.set_ylabel(f"{label} [t]")
+        sec = ax.secondary_yaxis("right", functions=(lambda t: t * 1e3 / LB / 1e3, lambda klb: klb * 1e3 * LB / 1e3))
+        sec.set_ylabel("[1000 lb]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=9)
+    axes[1].set_xlabel("fuel-volume weight K [kg/m$^3$]")
+    a = ds.attrs
+    axes[0].set_title(f"{a['vehicle']} closed around {a['payload_mass'] / 1e3:g} t, {a['payload_volume']:g} m$^3$ "
+                      f"(a = {a['structure_fraction']:g}, b = {a['propellant_volume_mass']:g} kg/m$^3$)", fontsize=10)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig

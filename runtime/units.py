@@ -18,6 +18,7 @@ UNITS: dict[str, dict[str, float]] = {
     "dimensionless": {"1": 1.0},
     "length": {"m": 1.0, "km": 1000.0, "ft": _FT},
     "area": {"m^2": 1.0, "ft^2": _FT**2},
+    "volume": {"m^3": 1.0, "ft^3": _FT**3},
     "mass": {"kg": 1.0, "t": 1000.0, "lb": 0.45359237},
     "time": {"s": 1.0},
     "force": {"N": 1.0, "kN": 1.0e3, "MN": 1.0e6, "lbf": _LBF},

@@ -452,10 +452,15 @@ class Vehicle:
         return rows
 
 
+#: A vehicle's sizing coefficients sit beside it as ``<name>.sizing.toml`` (runtime/sizing.py).
+SIZING_SUFFIX = ".sizing.toml"
+
+
 def shipped_vehicles() -> list[str]:
     """Names of the vehicles that ship with eclimb."""
     folder = resources.files("eclimb.runtime.vehicles")
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return sorted(p.name[:-5] for p in folder.iterdir()
+                  if p.name.endswith(".toml") and not p.name.endswith(SIZING_SUFFIX))
 
 
 def load_vehicle(name_or_path: str | Path) -> Vehicle:

@@ -32,7 +32,8 @@ def test_runtime_does_not_import_pipeline():
 
 @pytest.mark.slow
 def test_non_editable_install_loads_a_shipped_vehicle(tmp_path):
-    """`pip install .` into a fresh environment ships the vehicle files and no bare runtime/pipeline module."""
+    """`pip install .` into a fresh environment ships the vehicle and sizing files and no bare
+    runtime/pipeline module."""
     env_dir = tmp_path / "venv"
     venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
     py = env_dir / ("Scripts" if os.name == "nt" else "bin") / "python"
@@ -42,13 +43,13 @@ def test_non_editable_install_loads_a_shipped_vehicle(tmp_path):
                            capture_output=True, text=True, env=env)
     assert build.returncode == 0, build.stdout + build.stderr
     code = ("import eclimb, pathlib, importlib.util; v = eclimb.load_vehicle('ssto'); "
-            "print(pathlib.Path(eclimb.__file__).resolve()); print(v.sha256); "
+            "print(pathlib.Path(eclimb.__file__).resolve()); print(v.sha256, eclimb.load_sizing('ssto').vehicle); "
             "print(importlib.util.find_spec('runtime'), importlib.util.find_spec('pipeline'))")
     out = subprocess.run([str(py), "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env)
     assert out.returncode == 0, out.stderr
     where, sha, bare = out.stdout.strip().splitlines()
     assert Path(where).is_relative_to(env_dir.resolve()), where  # the installed copy, not the checkout
-    assert sha == eclimb.load_vehicle("ssto").sha256
+    assert sha == eclimb.load_vehicle("ssto").sha256 + " ssto"
     assert bare == "None None"
 
 

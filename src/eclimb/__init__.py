@@ -14,6 +14,7 @@ from eclimb.runtime.earth import (
 )
 from eclimb.runtime.eom import STATE_NAMES, eom_rhs, forces
 from eclimb.runtime.mission import Mission, MissionError, default_mission, load_mission, shipped_missions
+from eclimb.runtime.sizing import Sizing, SizingError, close_vehicle, load_sizing
 from eclimb.runtime.table import TableError, lookup, open_table
 from eclimb.runtime.transition import TransitionSpeed, crossing_angle, transition_speed
 from eclimb.runtime.vehicle import Vehicle, load_vehicle, shipped_vehicles
@@ -53,17 +54,21 @@ __all__ = [
     "Guidance",
     "Mission",
     "MissionError",
+    "Sizing",
+    "SizingError",
     "TableError",
     "TransitionSpeed",
     "Vehicle",
     "VehicleFileError",
     "build_table",
+    "close_vehicle",
     "crossing_angle",
     "default_mission",
     "energy_state",
     "fly",
     "fly_batch",
     "load_mission",
+    "load_sizing",
     "lookup",
     "open_table",
     "vertex_values",

@@ -167,26 +167,30 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def _write_csv(ds, path) -> None:
-    """A trajectory as CSV with a ``name (units)`` header row (as Aviary's data files)."""
-    import numpy as np
+    """A Dataset's variables along its one dimension as CSV, with a ``name (units)``
+    header row (as Aviary's data files); text columns (a closure's status) as text."""
+    import csv
 
-    names = ["t"] + [n for n in ds.data_vars]
-    header = ",".join(f"{n} ({ds[n].attrs.get('units', '1')})" if n != "phase" else "phase" for n in names)
-    cols = [ds[n].values.astype(float) for n in names]
-    np.savetxt(path, np.column_stack(cols), delimiter=",", header=header, comments="", fmt="%.10g")
+    dim = next(iter(ds.dims))
+    names = [dim] + [n for n in ds.data_vars]
+
+    def head(n):
+        return f"{n} ({ds[n].attrs.get('units', '1')})" if ds[n].dtype.kind in "fiub" and n != "phase" else n
+
+    cols = [ds[n].values for n in names]
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow([head(n) for n in names])
+        for row in zip(*cols):
+            w.writerow([x if isinstance(x, str) else f"{float(x):.10g}" for x in row])
 
 
-def cmd_fly(args: argparse.Namespace) -> int:
-    import os
-    import tempfile
+def _check_outputs(out, plot) -> None:
+    """Refuse an output in a missing folder, and --plot without matplotlib, before work starts."""
     from pathlib import Path
 
-    from eclimb.runtime.flight import Guidance, fly
-
-    out = Path(args.out) if args.out else None
     if out is not None and out.suffix not in (".nc", ".csv"):
         raise ValueError(f"--out {str(out)!r}: expected a .nc or .csv file")
-    plot = Path(args.plot) if args.plot else None
     for opt, path in (("--out", out), ("--plot", plot)):
         if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
             raise ValueError(f"{opt} {str(path)!r}: folder {str(path.parent)!r} does not exist")
@@ -195,6 +199,45 @@ def cmd_fly(args: argparse.Namespace) -> int:
 
         if importlib.util.find_spec("matplotlib") is None:
             raise ValueError("--plot needs matplotlib: pip install 'eclimb[plot]'")
+
+
+def _write_outputs(ds, out, plot, draw) -> list[str]:
+    """Write ``ds`` to ``out`` (.nc or .csv) and ``draw(tmp_path)`` to ``plot``, each to a
+    temporary name first, then renamed: an error leaves neither a partial file nor the
+    temporary one. Returns the "wrote" lines."""
+    import os
+    import tempfile
+
+    lines = []
+    for target, writer in ((out, None), (plot, draw)):
+        if target is None:
+            continue
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent or ".")
+        os.close(fd)
+        try:
+            if writer is not None:
+                writer(tmp)
+            elif target.suffix == ".csv":
+                _write_csv(ds, tmp)
+            else:
+                ds.to_netcdf(tmp)
+            os.replace(tmp, target)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        lines.append(f"wrote       {target}")
+    return lines
+
+
+def cmd_fly(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from eclimb.runtime.flight import Guidance, fly
+
+    out = Path(args.out) if args.out else None
+    plot = Path(args.plot) if args.plot else None
+    _check_outputs(out, plot)
     guidance = Guidance(args.table)
     ds = fly(guidance, args.mission, args.n1, args.n2, transitions=args.transitions)
     a = ds.attrs
@@ -214,28 +257,73 @@ def cmd_fly(args: argparse.Namespace) -> int:
     if a["out_of_table"]:
         lines.append(f"warning     left the table's range at t = {a['out_of_table_time']:.1f} s "
                      f"(E = {a['out_of_table_energy']:.0f} m)")
-    for target, writer in ((out, None), (plot, "plot")):
-        if target is None:
-            continue
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent or ".")
-        os.close(fd)
-        try:
-            if writer == "plot":
-                from eclimb.runtime.plot import plot_flight
 
-                plot_flight(ds, guidance, tmp)
-            elif target.suffix == ".csv":
-                _write_csv(ds, tmp)
-            else:
-                ds.to_netcdf(tmp)
-            os.replace(tmp, target)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        lines.append(f"wrote       {target}")
+    def draw(path):
+        from eclimb.runtime.plot import plot_flight
+
+        plot_flight(ds, guidance, path)
+
+    lines += _write_outputs(ds, out, plot, draw)
     print("\n".join(lines))
     return 0 if a["status"] == "ok" else 1
+
+
+def cmd_close(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    import numpy as np
+
+    from eclimb.pipeline.grids import parse_grid
+    from eclimb.runtime.flight import Guidance
+    from eclimb.runtime.sizing import close_vehicle, load_sizing
+
+    out = Path(args.out) if args.out else None
+    plot = Path(args.plot) if args.plot else None
+    _check_outputs(out, plot)
+    guidance = Guidance(args.table)
+    name = guidance.table.attrs["vehicle"]
+    sizing = load_sizing(args.sizing if args.sizing else name)
+    K = guidance.table["K"].values if args.K is None else parse_grid(args.K, "--K")
+    payload = sizing.reference_payload_mass if args.payload_mass is None else args.payload_mass
+    volume = sizing.reference_payload_volume if args.payload_volume is None else args.payload_volume
+    ds = close_vehicle(guidance, payload, volume, K, sizing, mission=args.mission)
+    a = ds.attrs
+    lines = [f"vehicle     {name} (table {guidance.table.attrs['path']}), mission {a['mission']}",
+             f"sizing      {a['sizing']}: empty = {a['fixed_mass']:g} kg + {a['structure_fraction']:g} W0 "
+             f"+ {a['propellant_volume_mass']:g} kg/m^3 x V_fuel + {a['payload_volume_mass']:g} kg/m^3 x V_payload",
+             f"payload     {payload:g} kg, {volume:g} m^3; wing and thrust loading of {a['reference_gross_mass']:g} kg "
+             f"on {a['reference_area_at_reference_mass']:g} m^2",
+             "",
+             f"{'K kg/m^3':>9} {'W0 kg':>10} {'empty kg':>10} {'fuel kg':>10} {'fuel m^3':>9} {'margin':>7} "
+             f"{'iter':>4}  status"]
+    W = ds.gross_mass.values
+    best = int(np.nanargmin(W)) if np.isfinite(W).any() else -1
+    for i, k in enumerate(ds.K.values):
+        st = str(ds.status.values[i])
+        if st == "ascent_failed":
+            st += f" ({ds.ascent_status.values[i]})"
+        elif st == "does_not_close":
+            st += " (fuel fraction >= 1 - empty fraction)"
+        mark = "  <- least W0" if i == best else ""
+        row = [ds[v].values[i] for v in ("gross_mass", "empty_mass", "fuel_mass", "fuel_volume", "closure_margin")]
+        lines.append(f"{k:>9.4g} {row[0]:>10.0f} {row[1]:>10.0f} {row[2]:>10.0f} {row[3]:>9.1f} {row[4]:>7.4f} "
+                     f"{int(ds.iterations.values[i]):>4}  {st}{mark}")
+    if "ascent_failed" in ds.status.values:
+        lines.append("            (an ascent that fails at this K cannot be sized with this table: "
+                     "fuel_exhausted means it burns below the table's lowest mass)")
+    if best >= 0 and ds.K.values[0] == 0.0 and np.isfinite(W[0]):
+        lines.append(f"least W0 at K = {ds.K.values[best]:g} kg/m^3: {W[best]:.0f} kg, "
+                     f"{100 * (1 - W[best] / W[0]):.1f} % below K = 0; empty mass {ds.empty_mass.values[best]:.0f} kg, "
+                     f"{100 * (1 - ds.empty_mass.values[best] / ds.empty_mass.values[0]):.1f} % below K = 0")
+
+    def draw(path):
+        from eclimb.runtime.plot import plot_closure
+
+        plot_closure(ds, path)
+
+    lines += _write_outputs(ds, out, plot, draw)
+    print("\n".join(lines))
+    return 0 if best >= 0 else 1
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -281,6 +369,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--transitions", choices=("auto", "table", "track"), default="auto",
                    help="fly the tabulated transitions, or track through every jump (default auto)")
     p.set_defaults(func=cmd_fly)
+    p = sub.add_parser("close", help="size the vehicle around a payload at each K and print W0 and the empty mass")
+    p.add_argument("table", metavar="TABLE_OR_VEHICLE", help="a table file, or a shipped vehicle's name")
+    p.add_argument("--payload-mass", type=float, metavar="KG", help="payload mass (default: the sizing file's)")
+    p.add_argument("--payload-volume", type=float, metavar="M3", help="payload volume (default: the sizing file's)")
+    p.add_argument("--K", metavar="START:STOP:N", help="fuel-volume weights [kg/m^3] (default: the table's K axis)")
+    p.add_argument("--sizing", metavar="FILE", help="a sizing file (default: the vehicle's shipped .sizing.toml)")
+    p.add_argument("--mission", metavar="FILE", help="the ascent (default: the vehicle's shipped mission)")
+    p.add_argument("--out", metavar="PATH", help="write the closure over K (.nc or .csv)")
+    p.add_argument("--plot", metavar="PNG", help="draw W0 and the empty mass against K (needs matplotlib)")
+    p.set_defaults(func=cmd_close)
     return parser
 
 
