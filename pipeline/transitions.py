@@ -196,7 +196,8 @@ def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, tri
     tol : float
         Tolerance on the crossing speed. [m s-1]
     E_floor : ndarray, shape (L,), optional
-        No departure at or below this energy (the previous jump of the column). [m]
+        No departure at or below this energy (the previous jump of the column, or the
+        grid's first node). [m]
 
     Returns
     -------
@@ -435,8 +436,10 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
     E_d = np.full(jj.size, np.nan)
     if go.size:
         sub_state = lambda E, lanes: branch_state(E, go[lanes])  # noqa: E731
-        Ed_g, arc1, st, found = find_departure(pb, sub_state, Ebar[go], V_bar[go], n1[go], dt=dt,
-                                               E_floor=jumps["E_prev"][jj][go])
+        # no departure below the previous jump of the column, nor below the grid's first
+        # node (where the branch state would be clamped to that node's, off the path)
+        floor = np.maximum(jumps["E_prev"][jj][go], energy[0])
+        Ed_g, arc1, st, found = find_departure(pb, sub_state, Ebar[go], V_bar[go], n1[go], dt=dt, E_floor=floor)
         E_d[go] = Ed_g
         status[go[st != 0]] = TRANSITION_STATUS.index("no_departure")
         lanes1 = go[found]

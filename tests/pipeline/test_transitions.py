@@ -172,6 +172,21 @@ def test_a_dive_onto_q_max_uses_the_constraint_speed(ssto_q1000_dive, atmosphere
                       f"{float(t.rejoin_dh[slot, a, b]):.0f} m above the constraint")
 
 
+def test_no_departure_below_the_grid(ssto_q1000_dive):
+    """The fixture's grid starts at 9 km, and the n1 = 0.7 arcs would depart lower: below
+    the first node the branch state is clamped to that node's, off the path, so those are
+    no_departure (as on the shipped table's grid from 1 km), not transitions from nowhere."""
+    from eclimb.pipeline.transitions import TRANSITION_STATUS
+
+    v, t, shipped = ssto_q1000_dive
+    st = t.transition_status.values[0]
+    i7 = int(np.flatnonzero(np.isclose(t.n1.values, 0.7))[0])
+    assert all(TRANSITION_STATUS[s] == "no_departure" for s in st[i7])
+    assert all(TRANSITION_STATUS[s] == "no_departure" for s in shipped.transition_status.values[0][i7])
+    ok = st == 0
+    assert ok.any() and np.all(t.depart_E.values[0][ok] > float(t.energy[0]))
+
+
 def test_a_path_steeper_than_vertical_is_a_status():
     """The ssto's minimum-time climb (both engines, T/W about 1.7 at 190 t): before its
     transonic dive the energy-state path rises at constant Mach faster than the vehicle

@@ -1,0 +1,169 @@
+"""The trajectories of a table's transitions, flown again from the table.
+
+A table keeps each transition's end points (departure, V̄ at Ē, rejoin) and its costs,
+not its path. :func:`transition_arcs` flies the two arcs again with the build's own code
+(:func:`~eclimb.pipeline.transitions.fly_arcs`, the same RK4 steps, one step per call so
+that every state is kept), from the branch state the build departs from, and returns
+them; the end points and costs are the table's to rounding (tested).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import xarray as xr
+
+from eclimb.runtime.earth import energy_height
+from eclimb.runtime.vehicle import Vehicle, load_vehicle
+from eclimb.runtime.vehicle_file import show_value
+
+from .build import table_column_inputs
+from .energy_state import make_problem
+from .transitions import TRANSITION_STATUS, _lane_interp, _side_nodes, fly_arcs, node_branch_state
+
+__all__ = ["transition_arcs"]
+
+
+def _node(table: xr.Dataset, axis: str, value: float) -> int:
+    nodes = table[axis].values
+    hit = np.flatnonzero(np.isclose(nodes, value, rtol=1e-12, atol=0.0))
+    if hit.size != 1:
+        raise ValueError(f"{axis}={show_value(value)}: expected one of the table's nodes "
+                         f"{', '.join(f'{x:g}' for x in nodes)}")
+    return int(hit[0])
+
+
+def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pairs=None, *,
+                    vehicle: Vehicle | str | None = None, max_steps: int = 2000) -> xr.Dataset:
+    """Fly again the transitions a table stores at one jump, keeping their trajectories.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        A table (:func:`~eclimb.open_table`).
+    mass, K : float
+        The column: a node of the table's mass and K axes. [kg], [kg m-3]
+    jump : int, optional
+        Which jump of the column, counted upwards in energy (0: the first the ascent meets).
+    pairs : sequence of (float, float), optional
+        The (n1, n2) pairs to fly, values of the table's ``n1``, ``n2`` axes; by default
+        every pair whose ``transition_status`` is ``ok``.
+    vehicle : Vehicle, str or path, optional
+        The table's vehicle (default: the shipped vehicle of the table's name); its sha256
+        must be the table's.
+    max_steps : int, optional
+        Steps of 1 s allowed per arc.
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``(pair, step)``: ``t`` [s] from the departure, ``h``, ``V``, ``gamma``, ``m``,
+        ``E`` and ``arc`` (1 before Ē, 2 after, −1 after the pair's end; NaN states there);
+        over ``pair``: ``n1``, ``n2`` (as flown) and the table's ``V_bar``, ``depart_E``,
+        ``rejoin_E``, ``h_bar``, ``transition_time``, ``transition_fuel``. The jump's ``E_bar``,
+        ``kind`` and the column in the attributes.
+
+    Raises
+    ------
+    ValueError
+        A mass or K that is not a node, no such jump, a pair not in the table or not
+        flown there (naming its status), or a vehicle that is not the table's.
+    """
+    if vehicle is None:
+        vehicle = load_vehicle(table.attrs["vehicle"])
+    elif not isinstance(vehicle, Vehicle):
+        vehicle = load_vehicle(vehicle)
+    if vehicle.sha256 != table.attrs["vehicle_sha256"]:
+        raise ValueError(f"vehicle {vehicle.source}: sha256 {vehicle.sha256[:12]}... is not the table's "
+                         f"({table.attrs['vehicle_sha256'][:12]}...): pass the vehicle file the table was built from "
+                         f"({json.loads(table.attrs['build_config']).get('vehicle_source')})")
+    j, k = _node(table, "mass", mass), _node(table, "K", K)
+    col = table.isel(mass=j, K=k)
+    slots = np.flatnonzero(np.isfinite(col.jump_E.values))
+    slots = slots[np.argsort(col.jump_E.values[slots])]
+    if not (isinstance(jump, (int, np.integer)) and 0 <= jump < slots.size):
+        raise ValueError(f"jump={show_value(jump)}: expected 0..{slots.size - 1} (the column at {mass:g} kg, "
+                         f"K {K:g} has {slots.size} jump(s))")
+    slot = int(slots[jump])
+    c = col.isel(jump=slot)
+    n1_axis, n2_axis = table.n1.values, table.n2.values
+    if pairs is None:
+        index = [(a, b) for a in range(n1_axis.size) for b in range(n2_axis.size)
+                 if int(c.transition_status[a, b]) == 0]
+    else:
+        index = []
+        for pair in pairs:
+            try:
+                p1, p2 = (float(x) for x in pair)
+            except (TypeError, ValueError):
+                raise ValueError(f"pairs: {show_value(pair)}: expected (n1, n2) numbers") from None
+            a = np.flatnonzero(np.isclose(n1_axis, p1))
+            b = np.flatnonzero(np.isclose(n2_axis, p2))
+            if a.size != 1 or b.size != 1:
+                raise ValueError(f"pairs: {show_value(pair)}: expected n1 in {list(n1_axis)} and n2 in {list(n2_axis)}")
+            status = int(c.transition_status[a[0], b[0]])
+            if status != 0:
+                raise ValueError(f"pairs: {show_value(pair)}: the table does not fly it at this jump "
+                                 f"({TRANSITION_STATUS[status]})")
+            index.append((int(a[0]), int(b[0])))
+
+    flat = table.attrs["earth_model"] == "flat"
+    pb = make_problem(vehicle, objective=table.attrs["objective"], omega_gamma=float(table.attrs["omega_gamma"]),
+                      flat_earth=flat)
+    energy = table.energy.values
+    vals, _ = table_column_inputs(table, j)
+    L = len(index)
+    lanes = np.arange(L)
+    column = {name: np.repeat(v[:, k, :][None], L, axis=0) for name, v in vals.items()}  # (lane, energy, branch)
+    E_bar = np.full(L, float(c.jump_E))
+    before = _side_nodes(energy, column, E_bar, before=True)
+    after = _side_nodes(energy, column, E_bar, before=False)
+
+    def pick(name):
+        return np.array([float(c[name][a, b]) for a, b in index])
+
+    n1, n2, E_d = pick("transition_n1"), pick("transition_n2"), pick("depart_E")
+    h, V, gamma, m, pa1, pr1 = node_branch_state(pb, energy, before, np.full(L, float(table.mass[j])))(E_d, lanes)
+    y = [h.copy(), V.copy(), gamma.copy(), m.copy()]
+    t = np.zeros(L)
+    rows = [[(0.0, 1, h[i], V[i], gamma[i], m[i])] for i in lanes]
+    # arc 1 up to Ē; arc 2 with the joined branch's throttles until γ crosses its path angle
+    pa2 = np.round(_lane_interp((energy, after["pi_a"]), lanes, E_bar * (1 + 1e-9)))
+    pr2 = np.round(_lane_interp((energy, after["pi_r"]), lanes, E_bar * (1 + 1e-9)))
+    for arc, n, pa, pr in ((1, n1, pa1, pr1), (2, n2, pa2, pr2)):
+        active = lanes.copy()
+        for _ in range(max_steps):
+            if active.size == 0:
+                break
+            stop = {"stop_E": E_bar[active]} if arc == 1 else {"stop_gamma": (energy, after["gamma"][active])}
+            r = fly_arcs(pb, *(x[active] for x in y), n[active], pa[active], pr[active], dt=1.0, t_max=1.0, **stop)
+            if np.any((r.status != 0) & (r.status != 2)):
+                raise ValueError(f"arc {arc} stopped short (status {r.status.tolist()}): not the table's transition")
+            for x, new in zip(y, (r.h, r.V, r.gamma, r.m)):
+                x[active] = new
+            t[active] += r.t
+            for i, lane in enumerate(active):
+                rows[lane].append((t[lane], arc, r.h[i], r.V[i], r.gamma[i], r.m[i]))
+            active = active[r.status == 2]
+        if active.size:
+            raise ValueError(f"arc {arc} did not end within max_steps={max_steps}")
+    n_step = max(len(r) for r in rows) if rows else 0
+    data = np.full((6, L, n_step), np.nan)
+    for lane, r in enumerate(rows):
+        data[:, lane, :len(r)] = np.array(r).T
+    arc_code = np.where(np.isfinite(data[1]), data[1], -1).astype(np.int8)
+    E = energy_height(data[2], data[3], flat_earth=flat)
+    dims = ("pair", "step")
+    out = xr.Dataset(
+        {"t": (dims, data[0], {"units": "s", "long_name": "time from the departure"}),
+         "arc": (dims, arc_code, {"long_name": "arc: 1 at n1 up to E bar, 2 at n2 to the rejoin, -1 after the end"}),
+         "h": (dims, data[2], {"units": "m"}), "V": (dims, data[3], {"units": "m s-1"}),
+         "gamma": (dims, data[4], {"units": "rad"}), "m": (dims, data[5], {"units": "kg"}),
+         "E": (dims, E, {"units": "m", "long_name": "energy height"}),
+         "n1": ("pair", n1), "n2": ("pair", n2)},
+        attrs={"E_bar": float(c.jump_E), "kind": {1: "dive", 2: "climb"}.get(int(c.jump_kind), "?"),
+               "mass": float(table.mass[j]), "K": float(table.K[k]), "jump": int(jump)})
+    for name in ("V_bar", "depart_E", "rejoin_E", "h_bar", "transition_time", "transition_fuel"):
+        out[name] = ("pair", pick(name), dict(table[name].attrs))
+    return out
