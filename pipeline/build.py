@@ -327,11 +327,13 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
         if isinstance(scheduler, str):  # our own connection; a Client passed in stays open
             client.close()
     bar.close()
-    config = {"vehicle": v.name, "vehicle_source": v.source, "objective": objective, "energy": e_text,
+    # the file's absolute path: a flight finds the vehicle by it (runtime.flight.table_vehicle)
+    source = str(Path(v.source).resolve()) if Path(v.source).is_file() else v.source
+    config = {"vehicle": v.name, "vehicle_source": source, "objective": objective, "energy": e_text,
               "mass": m_text, "K": K_text, "quick": bool(quick), "earth": earth, "settings": s,
               "atmosphere": "US 1976 (ussa1976), 25 m grid to 150 km"}
     ds = _assemble(v, objective, earth, energies, masses, Ks, results, config)
-    return _add_transition_choice(ds)
+    return _add_transition_choice(ds, v)
 
 
 #: Variables of :func:`~eclimb.runtime.flight.transition_choice`: units and long name.
@@ -344,11 +346,12 @@ CHOICE_VARIABLES = {
 }
 
 
-def _add_transition_choice(ds: xr.Dataset) -> xr.Dataset:
-    """Each jump flown through by the runtime both ways: the lookup of transitions="auto"."""
+def _add_transition_choice(ds: xr.Dataset, vehicle: Vehicle) -> xr.Dataset:
+    """Each jump flown through by the runtime both ways, with the vehicle being built: the
+    lookup of transitions="auto"."""
     from eclimb.runtime.flight import transition_choice
 
-    choice = transition_choice(ds)
+    choice = transition_choice(ds, vehicle=vehicle)
     for name, (units, long_name) in CHOICE_VARIABLES.items():
         ds[name] = (("jump", "mass", "K"), choice[name], {"units": units, "long_name": long_name})
     return ds

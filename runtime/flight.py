@@ -11,10 +11,12 @@ manoeuvre) and writes the result.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import os
 import warnings
 from collections import OrderedDict
+from pathlib import Path
 from typing import Iterable, NamedTuple
 
 import numpy as np
@@ -26,10 +28,11 @@ from .eom import OBJECTIVES
 from .guidance import GUIDE_VARIABLES, PHASES, STOP_REASONS, Guide, Params, energy_state_prediction, fly_segment
 from .mission import Mission, MissionError, default_mission, load_mission
 from .table import TableError, open_table
-from .vehicle import Vehicle, load_vehicle
-from .vehicle_file import show_value
+from .vehicle import Vehicle, load_vehicle, shipped_vehicles
+from .vehicle_file import VehicleFileError, show_value
 
-__all__ = ["fly", "fly_batch", "Guidance", "FlightSettings", "TRAJECTORY_VARIABLES", "transition_choice"]
+__all__ = ["fly", "fly_batch", "Guidance", "FlightSettings", "TRAJECTORY_VARIABLES", "transition_choice",
+           "table_vehicle"]
 
 #: Trajectory variables: units and long name.
 TRAJECTORY_VARIABLES = {
@@ -108,6 +111,80 @@ def _file_sha256(table: xr.Dataset) -> str:
                 h.update(chunk)
         return h.hexdigest()
     return ""
+
+
+def _recorded_source(table: xr.Dataset) -> str | None:
+    """The vehicle file the table was built from (``build_config["vehicle_source"]``), or
+    None where the table does not record one."""
+    try:
+        source = json.loads(table.attrs["build_config"]).get("vehicle_source")
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return None
+    return source if isinstance(source, str) and source else None
+
+
+def table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None = None) -> Vehicle:
+    """The vehicle a table is flown with.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        An energy-state table (:func:`~eclimb.open_table`).
+    vehicle : Vehicle, str or path, optional
+        The vehicle to use as given: a :class:`~eclimb.Vehicle`, a vehicle file or a
+        shipped vehicle's name. Whether it is the table's (the table's
+        ``vehicle_sha256``) is checked by the callers (:class:`Guidance`, a flight), not
+        here.
+
+    Returns
+    -------
+    Vehicle
+        ``vehicle`` if given; else the file the table was built from
+        (``build_config["vehicle_source"]``) where it still exists, loads, and is the
+        table's vehicle (its name and sha256); else the shipped vehicle of the table's
+        name (a different version of it is refused when flown).
+
+    Raises
+    ------
+    TableError
+        Without ``vehicle``: neither the recorded file nor a shipped vehicle of the
+        table's name is the table's vehicle; the message names both and says to pass
+        ``vehicle=``.
+    VehicleFileError
+        A ``vehicle`` file or name that does not load.
+    TypeError
+        A ``vehicle`` of another kind.
+    """
+    if vehicle is not None:
+        if isinstance(vehicle, Vehicle):
+            return vehicle
+        if isinstance(vehicle, (str, os.PathLike)):
+            return load_vehicle(vehicle)
+        raise TypeError(f"vehicle={show_value(vehicle)}: expected a Vehicle, a vehicle file's path or a shipped "
+                        f"vehicle's name (got {type(vehicle).__name__})")
+    name, sha = table.attrs["vehicle"], table.attrs["vehicle_sha256"]
+    source = _recorded_source(table)
+    if source is None:
+        why = "the table records no vehicle file (build_config has no vehicle_source)"
+    elif not Path(source).is_file():
+        why = f"the file it was built from, {source}, no longer exists"
+    else:
+        try:
+            recorded = load_vehicle(Path(source))
+        except VehicleFileError as exc:
+            why = f"the file it was built from no longer loads ({exc})"
+        else:
+            if recorded.name == name and recorded.sha256 == sha:
+                return recorded
+            if recorded.sha256 == sha:  # a table whose vehicle attribute was changed
+                why = f"the file it was built from, {source}, is vehicle {recorded.name!r}"
+            else:
+                why = (f"the file it was built from, {source}, is now vehicle {recorded.name!r} with sha256 "
+                       f"{recorded.sha256[:16]}..., not the table's {sha[:16]}...")
+    if name in shipped_vehicles():
+        return load_vehicle(name)
+    raise TableError(f"{table.attrs.get('path', '<table>')}: vehicle={name!r} is not a shipped vehicle, and {why}: "
+                     f"pass its vehicle file (sha256 {sha[:16]}...) as vehicle= (eclimb fly/close: --vehicle)")
 
 
 def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
@@ -213,6 +290,10 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
     return guide
 
 
+#: Axes a flight moves along: each needs two nodes at least (a one-node K axis flies its K).
+_FLOWN_AXES = {"energy": "a flight changes its energy", "mass": "a flight burns fuel"}
+
+
 class Guidance:
     """A table ready to fly: opened once, with its vehicle, the atmosphere and the table
     resolved at each K asked for (kept for the next flight at that K).
@@ -221,19 +302,63 @@ class Guidance:
     ----------
     table : str, path or xarray.Dataset
         A table file, a shipped vehicle's name, or what :func:`~eclimb.open_table` returned.
+    vehicle : Vehicle, str or path, optional
+        The vehicle to fly (a :class:`~eclimb.Vehicle`, a vehicle file or a shipped
+        vehicle's name), used as given and refused here if it is not the table's
+        (``vehicle_sha256``). By default the table's own (:func:`table_vehicle`: the file
+        it was built from while unchanged, else the shipped vehicle of its name), found
+        at the first flight, which refuses it if it is not the table's.
+
+    Raises
+    ------
+    TableError
+        If the table's energy or mass axis has one node (a flight moves along both), or
+        ``vehicle`` is not the table's (``vehicle_sha256``).
+    VehicleFileError
+        If ``vehicle`` does not load.
     """
 
-    def __init__(self, table):
+    def __init__(self, table, vehicle: Vehicle | str | os.PathLike | None = None):
         self.table = table if isinstance(table, xr.Dataset) else open_table(table)
+        for axis, why in _FLOWN_AXES.items():
+            n = self.table.sizes[axis]
+            if n < 2:
+                raise TableError(f"{self.table.attrs.get('path', '<table>')}: axis {axis!r} has {n} node "
+                                 f"({self.table[axis].values[0]:g}); expected at least 2 to fly ({why})")
         self.atmosphere = Atmosphere.us76()
         self.table_sha256 = _file_sha256(self.table)
-        self._vehicles: dict[str, Vehicle] = {}
+        self._vehicle = None
+        if vehicle is not None:  # given: refused now if it is not the table's, before any mission
+            self._vehicle = table_vehicle(self.table, vehicle)
+            _check_sha256(self.table, self._vehicle)
         self._guides: "OrderedDict[tuple, Guide]" = OrderedDict()
 
-    def vehicle(self, name: str) -> Vehicle:
-        if name not in self._vehicles:
-            self._vehicles[name] = load_vehicle(name)
-        return self._vehicles[name]
+    def vehicle(self, name: str | None = None) -> Vehicle:
+        """The vehicle this table is flown with (the one given, else :func:`table_vehicle`,
+        found once and kept).
+
+        Parameters
+        ----------
+        name : str, optional
+            The vehicle's name as a mission gives it: must be the table's.
+
+        Returns
+        -------
+        Vehicle
+
+        Raises
+        ------
+        MissionError
+            A ``name`` that is not the table's vehicle.
+        TableError
+            No vehicle given and none found (:func:`table_vehicle`).
+        """
+        table_name = self.table.attrs["vehicle"]
+        if name is not None and name != table_name:
+            raise MissionError(f"vehicle={name!r}: the table is for vehicle {table_name!r}")
+        if self._vehicle is None:
+            self._vehicle = table_vehicle(self.table)
+        return self._vehicle
 
     #: Resolved tables kept (the most recently used; one per K, pair and mode).
     GUIDES_KEPT = 32
@@ -250,11 +375,22 @@ class Guidance:
 
     def fly(self, mission=None, n1: float | None = None, n2: float | None = None, *, transitions: str = "auto",
             settings: dict | None = None) -> xr.Dataset:
-        """:func:`fly` with this table."""
+        """:func:`fly` with this table and its vehicle."""
         return fly(self, mission, n1, n2, transitions=transitions, settings=settings)
 
 
-def transition_choice(table: xr.Dataset, dt: float = 1.0) -> dict:
+def _guidance(table, vehicle) -> Guidance:
+    """The Guidance of :func:`fly` and :func:`fly_batch`'s ``table`` and ``vehicle``."""
+    if not isinstance(table, Guidance):
+        return Guidance(table, vehicle)
+    if vehicle is not None:
+        raise ValueError(f"vehicle={show_value(vehicle)}: the table is a Guidance, which has its vehicle already; "
+                         "pass vehicle= to Guidance(table, vehicle=...) instead")
+    return table
+
+
+def transition_choice(table: xr.Dataset, dt: float = 1.0, *,
+                      vehicle: Vehicle | str | os.PathLike | None = None) -> dict:
     """For each jump of a table, the cost of flying through it with this module's law:
     tracking h* straight through, against flying the best pair (the lookup behind
     ``transitions="auto"``). The table build calls this and stores the result.
@@ -270,6 +406,9 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0) -> dict:
         A table with its transitions (every variable but these two).
     dt : float
         Step of both flights. [s]
+    vehicle : Vehicle, str or path, optional
+        The table's vehicle; by default :func:`table_vehicle` (during a build: the file
+        being built).
 
     Returns
     -------
@@ -277,10 +416,16 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0) -> dict:
         ``track_cost``, ``pair_cost`` [kg, or s for the time objective], ``choice_E0``,
         ``choice_E1`` [m]: arrays (jump, mass, K), NaN where the jump has no flown pair
         or a flight did not reach E1.
+
+    Raises
+    ------
+    TableError
+        If the vehicle is not the table's (``vehicle_sha256``), or none is found.
     """
     from .guidance import guide_at
 
-    v = load_vehicle(table.attrs["vehicle"])
+    v = table_vehicle(table, vehicle)
+    _check_sha256(table, v)
     atm = Atmosphere.us76()
     flat = table.attrs["earth_model"] == "flat"
     shape = table["jump_E"].shape
@@ -351,15 +496,20 @@ def _check_vehicle_name(table: xr.Dataset, mission: Mission) -> None:
         raise MissionError(f"{mission.source}: vehicle={mission.vehicle!r}: the table is for vehicle {name!r}")
 
 
+def _check_sha256(table: xr.Dataset, vehicle: Vehicle) -> None:
+    """The vehicle is the one the table was built for (its content's sha256)."""
+    sha = table.attrs["vehicle_sha256"]
+    if vehicle.sha256 != sha:
+        raise TableError(f"{table.attrs.get('path', '<table>')}: vehicle_sha256={sha[:16]}...: expected "
+                         f"{vehicle.sha256[:16]}..., the sha256 of vehicle {vehicle.name!r} ({vehicle.source}); "
+                         "the table was built for another vehicle, or another version of it: rebuild the table")
+
+
 def _check(table: xr.Dataset, mission: Mission, vehicle: Vehicle) -> None:
     """The mission and its vehicle against the table (the vehicle's name was checked
     before the vehicle was loaded: :func:`_check_vehicle_name`)."""
     src = mission.source
-    name = table.attrs["vehicle"]
-    if vehicle.sha256 != table.attrs["vehicle_sha256"]:
-        raise TableError(f"{table.attrs.get('path', '<table>')}: vehicle_sha256={table.attrs['vehicle_sha256'][:16]}...: "
-                         f"expected {vehicle.sha256[:16]}..., the sha256 of vehicle {name!r} ({vehicle.source}); "
-                         "the table was built for another vehicle, or another version of it: rebuild the table")
+    _check_sha256(table, vehicle)
     flat_table = table.attrs["earth_model"] == "flat"
     if mission.flat_earth != flat_table:
         raise MissionError(f"{src}: flat_earth={mission.flat_earth!r}: the table was built on a "
@@ -376,7 +526,9 @@ def _check(table: xr.Dataset, mission: Mission, vehicle: Vehicle) -> None:
                            f"{masses[0]:g}..{masses[-1]:g} kg")
     Ks = table["K"].values
     if not (Ks[0] - 1e-9 <= mission.K_kg_m3 <= Ks[-1] + 1e-9):
-        raise MissionError(f"{src}: K_kg_m3={mission.K_kg_m3!r}: outside the table's K {Ks[0]:g}..{Ks[-1]:g} kg/m3")
+        only = " (the table's one K node: it flies that K only)" if Ks.size == 1 else ""
+        raise MissionError(f"{src}: K_kg_m3={mission.K_kg_m3!r}: outside the table's K {Ks[0]:g}..{Ks[-1]:g} kg/m3"
+                           f"{only}")
 
 
 # --------------------------------------------------------------------------------------
@@ -384,7 +536,7 @@ def _check(table: xr.Dataset, mission: Mission, vehicle: Vehicle) -> None:
 
 
 def fly(table, mission=None, n1: float | None = None, n2: float | None = None, *, transitions: str = "auto",
-        settings: dict | None = None) -> xr.Dataset:
+        settings: dict | None = None, vehicle: Vehicle | str | os.PathLike | None = None) -> xr.Dataset:
     """Fly a mission with a table on the full point-mass equations (Eq. 1, ε1 = ε2 = 1).
 
     Parameters
@@ -406,6 +558,9 @@ def fly(table, mission=None, n1: float | None = None, n2: float | None = None, *
         given, ``auto`` flies them wherever they can.
     settings : dict, optional
         :class:`FlightSettings`.
+    vehicle : Vehicle, str or path, optional
+        The vehicle to fly, as for :class:`Guidance` (not with a Guidance as ``table``:
+        it has its vehicle); by default the table's (:func:`table_vehicle`).
 
     Returns
     -------
@@ -413,16 +568,18 @@ def fly(table, mission=None, n1: float | None = None, n2: float | None = None, *
         Over ``t`` [s]: :data:`TRAJECTORY_VARIABLES` and ``phase``; the summary in the
         attributes (``status`` "ok" or the reason the flight stopped, ``final_time``,
         ``fuel_used``, ``fuel_volume_used``, ``cost``, ``end_error_*``, ``out_of_table``,
-        ``vehicle_sha256``, ``table_sha256``, ``energy_state_time/fuel/cost``, ...). A
-        mission that cannot be flown to its end returns its trajectory up to the failure.
+        ``vehicle_sha256``, ``vehicle_source`` (the vehicle file flown), ``table_sha256``,
+        ``energy_state_time/fuel/cost``, ...). A mission that cannot be flown to its end
+        returns its trajectory up to the failure.
 
     Raises
     ------
     MissionError, TableError, ValueError
         For a mission that does not fit the table (vehicle, Earth model, mass, K), a
-        table built for another vehicle, or bad options.
+        table built for another vehicle (or ``vehicle`` not the table's), a table whose
+        vehicle is not found, a table with one energy or mass node, or bad options.
     """
-    gd = table if isinstance(table, Guidance) else Guidance(table)
+    gd = _guidance(table, vehicle)
     job = _prepare(gd, mission, n1, n2, transitions, settings)
     return _dataset(job, *_record(job))
 
@@ -604,6 +761,7 @@ def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
         "objective": table.attrs["objective"],
         "transitions": job.transitions,
         "vehicle_sha256": job.vehicle.sha256,
+        "vehicle_source": job.vehicle.source,
         "table_sha256": job.guidance.table_sha256,
         "out_of_table": int(oot >= 0),
     }
@@ -658,12 +816,13 @@ def _dataset(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
 
 
 def fly_batch(table, missions: Iterable, n1: float | None = None, n2: float | None = None, *,
-              transitions: str = "auto", settings: dict | None = None, workers: int | None = None) -> xr.Dataset:
+              transitions: str = "auto", settings: dict | None = None, workers: int | None = None,
+              vehicle: Vehicle | str | os.PathLike | None = None) -> xr.Dataset:
     """Fly many missions; one Dataset with a ``case`` dimension.
 
     Parameters
     ----------
-    table, n1, n2, transitions, settings
+    table, n1, n2, transitions, settings, vehicle
         As for :func:`fly` (every case flies with them).
     missions : iterable
         Missions as :func:`fly` takes them (Mission objects, files or dicts).
@@ -682,7 +841,7 @@ def fly_batch(table, missions: Iterable, n1: float | None = None, n2: float | No
     """
     from concurrent.futures import ThreadPoolExecutor
 
-    gd = table if isinstance(table, Guidance) else Guidance(table)
+    gd = _guidance(table, vehicle)
     jobs, errors = [], []
     for m in missions:
         try:

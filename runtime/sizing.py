@@ -302,7 +302,7 @@ def close_vehicle(table, payload_mass_kg: float, payload_volume_m3: float, K, si
     MissionError, TableError
         As :func:`~eclimb.runtime.flight.fly` for the mission and the table.
     """
-    from .flight import Guidance, _as_mission, _check_vehicle_name, fly_batch
+    from .flight import Guidance, _as_mission, _prepare, fly_batch
 
     gd = table if isinstance(table, Guidance) else Guidance(table)
     name = gd.table.attrs["vehicle"]
@@ -319,9 +319,11 @@ def close_vehicle(table, payload_mass_kg: float, payload_volume_m3: float, K, si
     if sizing.vehicle != name:
         raise SizingError(f"{sizing.source}: vehicle={sizing.vehicle!r}: the table is for vehicle {name!r}")
     base = _as_mission(mission, gd.table)
-    _check_vehicle_name(gd.table, base)
     W_ref = base.start.mass_kg
-    flights = fly_batch(gd, [base.replace(K_kg_m3=float(x)) for x in k], settings=settings)
+    missions = [base.replace(K_kg_m3=float(x)) for x in k]
+    # a mission, table or vehicle the flights refuse is an error of the call, not of each K
+    _prepare(gd, missions[0], None, None, "auto", settings)
+    flights = fly_batch(gd, missions, settings=settings)
     area_ref = gd.vehicle(name).model.area
 
     n = k.size

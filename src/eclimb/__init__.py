@@ -32,6 +32,7 @@ _LAZY = {
     "vertex_values": "eclimb.pipeline.energy_state",
     "build_table": "eclimb.pipeline.build",
     "write_table": "eclimb.pipeline.build",
+    "transition_arcs": "eclimb.pipeline.arcs",
     "fly": "eclimb.runtime.flight",
     "fly_batch": "eclimb.runtime.flight",
     "Guidance": "eclimb.runtime.flight",
@@ -83,5 +84,6 @@ __all__ = [
     "shipped_missions",
     "shipped_vehicles",
     "speed_from_energy",
+    "transition_arcs",
     "transition_speed",
 ]

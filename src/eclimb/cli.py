@@ -238,7 +238,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else None
     plot = Path(args.plot) if args.plot else None
     _check_outputs(out, plot)
-    guidance = Guidance(args.table)
+    guidance = Guidance(args.table, vehicle=args.vehicle)
     ds = fly(guidance, args.mission, args.n1, args.n2, transitions=args.transitions)
     a = ds.attrs
     lines = [f"mission     {a['mission']}",
@@ -280,7 +280,7 @@ def cmd_close(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else None
     plot = Path(args.plot) if args.plot else None
     _check_outputs(out, plot)
-    guidance = Guidance(args.table)
+    guidance = Guidance(args.table, vehicle=args.vehicle)
     name = guidance.table.attrs["vehicle"]
     sizing = load_sizing(args.sizing if args.sizing else name)
     K = guidance.table["K"].values if args.K is None else parse_grid(args.K, "--K")
@@ -326,6 +326,11 @@ def cmd_close(args: argparse.Namespace) -> int:
     return 0 if best >= 0 else 1
 
 
+#: Help of ``--vehicle`` (fly, close).
+VEHICLE_HELP = ("the table's vehicle: a vehicle file or a shipped name (default: the file the table was built "
+                "from, if unchanged, else the shipped vehicle of the table's name)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="eclimb", description="Energy-state ascent guidance tables and flights.")
     parser.add_argument("--version", action="version", version=f"eclimb {__version__}")
@@ -368,6 +373,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n2", type=float, help="... and this second one")
     p.add_argument("--transitions", choices=("auto", "table", "track"), default="auto",
                    help="fly the tabulated transitions, or track through every jump (default auto)")
+    p.add_argument("--vehicle", metavar="NAME_OR_PATH", help=VEHICLE_HELP)
     p.set_defaults(func=cmd_fly)
     p = sub.add_parser("close", help="size the vehicle around a payload at each K and print W0 and the empty mass")
     p.add_argument("table", metavar="TABLE_OR_VEHICLE", help="a table file, or a shipped vehicle's name")
@@ -378,6 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mission", metavar="FILE", help="the ascent (default: the vehicle's shipped mission)")
     p.add_argument("--out", metavar="PATH", help="write the closure over K (.nc or .csv)")
     p.add_argument("--plot", metavar="PNG", help="draw W0 and the empty mass against K (needs matplotlib)")
+    p.add_argument("--vehicle", metavar="NAME_OR_PATH", help=VEHICLE_HELP)
     p.set_defaults(func=cmd_close)
     return parser
 

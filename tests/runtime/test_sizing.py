@@ -211,6 +211,16 @@ def test_bad_closure_inputs(guidance, kwargs, fragment):
     assert fragment in msg and "\n" not in msg and "expected" in msg
 
 
+def test_a_mission_the_flights_refuse_is_an_error_of_the_call(guidance):
+    """Not a per-K "ascent_failed": the mission is wrong for every K."""
+    with pytest.raises(eclimb.MissionError, match=r"vehicle='f4': the table is for vehicle 'ssto'"):
+        close_vehicle(guidance, PAYLOAD, PAYLOAD_VOLUME, [0.0, 50.0], mission=eclimb.default_mission("f4"))
+    heavy = eclimb.default_mission("ssto")
+    heavy = heavy.replace(start=dataclasses.replace(heavy.start, mass_kg=250_000.0))
+    with pytest.raises(eclimb.MissionError, match="250000"):
+        close_vehicle(guidance, PAYLOAD, PAYLOAD_VOLUME, 0.0, mission=heavy)
+
+
 def test_sizing_for_another_vehicle_is_refused():
     with pytest.raises(SizingError, match=r"vehicle 'f4' has no shipped sizing file \(shipped: ssto\)"):
         close_vehicle("f4", PAYLOAD, PAYLOAD_VOLUME, 0.0)
