@@ -253,7 +253,7 @@ def _solve(residual, W0: float, tolerance: float, max_iterations: int) -> tuple[
         slope = (r1 - r0) / (W1 - W0)
         W0, r0 = W1, r1
         W1 = W1 - r1 / slope if slope != 0.0 else W1 + r1
-    return W1, r1, max_iterations
+    return W0, r0, max_iterations  # the last iterate whose residual is known
 
 
 def close_vehicle(table, payload_mass_kg: float, payload_volume_m3: float, K, sizing=None, *, mission=None,

@@ -295,7 +295,7 @@ def cmd_close(args: argparse.Namespace) -> int:
              f"on {a['reference_area_at_reference_mass']:g} m^2",
              "",
              f"{'K kg/m^3':>9} {'W0 kg':>10} {'empty kg':>10} {'fuel kg':>10} {'fuel m^3':>9} {'margin':>7} "
-             f"{'iter':>4}  status"]
+             f"{'iter':>4} {'resid. kg':>9}  status"]
     W = ds.gross_mass.values
     best = int(np.nanargmin(W)) if np.isfinite(W).any() else -1
     for i, k in enumerate(ds.K.values):
@@ -307,7 +307,7 @@ def cmd_close(args: argparse.Namespace) -> int:
         mark = "  <- least W0" if i == best else ""
         row = [ds[v].values[i] for v in ("gross_mass", "empty_mass", "fuel_mass", "fuel_volume", "closure_margin")]
         lines.append(f"{k:>9.4g} {row[0]:>10.0f} {row[1]:>10.0f} {row[2]:>10.0f} {row[3]:>9.1f} {row[4]:>7.4f} "
-                     f"{int(ds.iterations.values[i]):>4}  {st}{mark}")
+                     f"{int(ds.iterations.values[i]):>4} {ds.residual.values[i]:>9.1e}  {st}{mark}")
     if "ascent_failed" in ds.status.values:
         lines.append("            (an ascent that fails at this K cannot be sized with this table: "
                      "fuel_exhausted means it burns below the table's lowest mass)")

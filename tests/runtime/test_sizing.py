@@ -152,6 +152,13 @@ def test_a_vehicle_that_does_not_close_says_so(guidance, sizing):
     np.testing.assert_allclose(ds.fuel_fraction + ds.empty_fraction + ds.closure_margin, 1.0)
 
 
+def test_a_closure_stopped_short_is_not_converged(guidance):
+    ds = close_vehicle(guidance, PAYLOAD, PAYLOAD_VOLUME, [0.0, 50.0], max_iterations=1)
+    assert list(ds.status.values) == ["not_converged"] * 2 and not ds.converged.any()
+    assert np.all(np.abs(ds.residual.values) > ds.attrs["tolerance"]) and np.isnan(ds.gross_mass.values).all()
+    assert list(ds.iterations.values) == [1, 1]
+
+
 def test_an_ascent_that_fails_is_reported(sweep):
     """At K 90 and 100 the ssto's ascent burns below the table's lowest mass."""
     fail = sweep.sel(K=[90.0, 100.0])
@@ -171,8 +178,9 @@ def test_the_secant_solves_a_nonlinear_residual():
     W, r, it = _solve(lambda W: 5e4 + 0.2 * W + 3e2 * math.sqrt(W) - W, 1e5, 1e-6, 50)
     assert abs(r) <= 1e-6 and 2 <= it < 20
     assert W == pytest.approx(5e4 + 0.2 * W + 3e2 * math.sqrt(W), abs=1e-5)
-    W, r, it = _solve(lambda W: 1e5 + 10.0 * math.sin(W / 1e3) - W, 2e5, 1e-9, 3)
-    assert it == 3
+    f = lambda W: 1e5 + 10.0 * math.sin(W / 1e3) - W  # noqa: E731
+    W, r, it = _solve(f, 2e5, 1e-12, 2)
+    assert it == 2 and r == f(W) and abs(r) > 1e-12  # stopped short: the iterate and its own residual
 
 
 def test_a_larger_payload_makes_a_larger_vehicle(guidance):
@@ -276,7 +284,7 @@ def test_cli_close_sweeps_K(tmp_path, capsys):
     assert "<- least W0" in out and "least W0 at K = " in out
     rows = [line.split() for line in out.splitlines() if line[:9].strip().replace(".", "").isdigit()]
     assert [float(r[0]) for r in rows] == [0.0, 20.0, 40.0, 60.0, 80.0]
-    assert all(r[7] == "closed" for r in rows)
+    assert all(r[8] == "closed" and abs(float(r[7])) <= 0.1 for r in rows)  # status, residual [kg]
     header = csv.read_text().splitlines()[0].split(",")
     assert header[:3] == ["K (kg m-3)", "gross_mass (kg)", "empty_mass (kg)"] and "status" in header
     assert png.stat().st_size > 10_000
