@@ -320,3 +320,16 @@ def test_a_table_with_one_K_flies_that_K(tmp_path, myf4):
         eclimb.fly(table, _mission("myf4", K_kg_m3=0.0))
     assert str(info.value) == ("<mission>: K_kg_m3=0.0: outside the table's K 5..5 kg/m3 (the table's one K node: "
                                "it flies that K only)")
+
+
+def test_a_relative_vehicle_path_is_recorded_absolute(tmp_path, monkeypatch):
+    """`eclimb build myplane.toml` in the vehicle's folder: the table records the file's
+    absolute path, so it flies from any working directory."""
+    (tmp_path / "myf4.toml").write_text(_f4_text(name='name = "myf4"'))
+    monkeypatch.chdir(tmp_path)
+    table = eclimb.build_table("myf4.toml", quick=True, objective="time", flat_earth=True, **GRID,
+                               local_scheduler="synchronous", progress=False)
+    source = json.loads(table.attrs["build_config"])["vehicle_source"]
+    assert source == str((tmp_path / "myf4.toml").resolve())
+    monkeypatch.chdir(Path(eclimb.__file__).parent)
+    assert table_vehicle(table).source == source
