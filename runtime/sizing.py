@@ -233,7 +233,8 @@ def _K_values(K: Any, table: xr.Dataset) -> np.ndarray:
         raise SizingError(f"K={show_value(K)}: expected a number or a 1-D array of numbers")
     bad = ~(np.isfinite(k) & (k >= lo) & (k <= hi))
     if bad.any():
-        raise SizingError(f"K={show_value(k[bad][0])}: expected a value within the table's K range {lo:g}..{hi:g} kg/m^3")
+        raise SizingError(f"K={show_value(k[bad][0])}: expected a value within the table's K range "
+                          f"{lo:g}..{hi:g} kg/m^3")
     if np.unique(k).size != k.size:
         raise SizingError(f"K={show_value(K)}: expected distinct values")
     return k
@@ -382,8 +383,8 @@ def close_vehicle(table, payload_mass_kg: float, payload_volume_m3: float, K, si
     data = {key: ("K", out[key], {"units": u, "long_name": ln}) for key, (u, ln) in meta.items()}
     data["iterations"] = ("K", iterations, {"long_name": "secant iterations on W0"})
     data["converged"] = ("K", converged, {"long_name": "closed to within the tolerance"})
-    data["status"] = ("K", status.astype(str), {"long_name": "closure status",
-                                                "flag_meanings": "; ".join(f"{k}: {v}" for k, v in CLOSURE_STATUS.items())})
+    meanings = "; ".join(f"{key}: {text}" for key, text in CLOSURE_STATUS.items())
+    data["status"] = ("K", status.astype(str), {"long_name": "closure status", "flag_meanings": meanings})
     data["ascent_status"] = ("K", ascent.astype(str), {"long_name": "status of the ascent flown (eclimb.fly)"})
     attrs = {
         "vehicle": name, "table_sha256": gd.table_sha256, "mission": base.source,
