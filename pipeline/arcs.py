@@ -9,13 +9,12 @@ them; the end points and costs are the table's to rounding (tested).
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import xarray as xr
 
 from eclimb.runtime.earth import energy_height
-from eclimb.runtime.vehicle import Vehicle, load_vehicle
+from eclimb.runtime.flight import checked_table_vehicle
+from eclimb.runtime.vehicle import Vehicle
 from eclimb.runtime.vehicle_file import show_value
 
 from .build import table_column_inputs
@@ -50,8 +49,8 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
         The (n1, n2) pairs to fly, values of the table's ``n1``, ``n2`` axes; by default
         every pair whose ``transition_status`` is ``ok``.
     vehicle : Vehicle, str or path, optional
-        The table's vehicle (default: the shipped vehicle of the table's name); its sha256
-        must be the table's.
+        The table's vehicle (default: the one it is flown with,
+        :func:`~eclimb.runtime.flight.table_vehicle`); its sha256 must be the table's.
     max_steps : int, optional
         Steps of 1 s allowed per arc.
 
@@ -67,17 +66,12 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
     Raises
     ------
     ValueError
-        A mass or K that is not a node, no such jump, a pair not in the table or not
-        flown there (naming its status), or a vehicle that is not the table's.
+        A mass or K that is not a node, no such jump, or a pair not in the table or not
+        flown there (naming its status).
+    TableError
+        A vehicle that is not the table's.
     """
-    if vehicle is None:
-        vehicle = load_vehicle(table.attrs["vehicle"])
-    elif not isinstance(vehicle, Vehicle):
-        vehicle = load_vehicle(vehicle)
-    if vehicle.sha256 != table.attrs["vehicle_sha256"]:
-        raise ValueError(f"vehicle {vehicle.source}: sha256 {vehicle.sha256[:12]}... is not the table's "
-                         f"({table.attrs['vehicle_sha256'][:12]}...): pass the vehicle file the table was built from "
-                         f"({json.loads(table.attrs['build_config']).get('vehicle_source')})")
+    vehicle = checked_table_vehicle(table, vehicle)
     j, k = _node(table, "mass", mass), _node(table, "K", K)
     col = table.isel(mass=j, K=k)
     slots = np.flatnonzero(np.isfinite(col.jump_E.values))

@@ -32,7 +32,7 @@ from .vehicle import Vehicle, load_vehicle, shipped_vehicles
 from .vehicle_file import VehicleFileError, show_value
 
 __all__ = ["fly", "fly_batch", "Guidance", "FlightSettings", "TRAJECTORY_VARIABLES", "transition_choice",
-           "table_vehicle"]
+           "table_vehicle", "checked_table_vehicle"]
 
 #: Trajectory variables: units and long name.
 TRAJECTORY_VARIABLES = {
@@ -187,6 +187,13 @@ def table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None
                      f"pass its vehicle file (sha256 {sha[:16]}...) as vehicle= (eclimb fly/close: --vehicle)")
 
 
+def checked_table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None = None) -> Vehicle:
+    """:func:`table_vehicle`, refused (:class:`TableError`) unless its sha256 is the table's."""
+    v = table_vehicle(table, vehicle)
+    _check_sha256(table, v)
+    return v
+
+
 def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
     if n1 is None and n2 is None:
         return None
@@ -329,8 +336,7 @@ class Guidance:
         self.table_sha256 = _file_sha256(self.table)
         self._vehicle = None
         if vehicle is not None:  # given: refused now if it is not the table's, before any mission
-            self._vehicle = table_vehicle(self.table, vehicle)
-            _check_sha256(self.table, self._vehicle)
+            self._vehicle = checked_table_vehicle(self.table, vehicle)
         self._guides: "OrderedDict[tuple, Guide]" = OrderedDict()
 
     def vehicle(self, name: str | None = None) -> Vehicle:
@@ -424,8 +430,7 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0, *,
     """
     from .guidance import guide_at
 
-    v = table_vehicle(table, vehicle)
-    _check_sha256(table, v)
+    v = checked_table_vehicle(table, vehicle)
     atm = Atmosphere.us76()
     flat = table.attrs["earth_model"] == "flat"
     shape = table["jump_E"].shape

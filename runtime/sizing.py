@@ -49,7 +49,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-from .vehicle import SIZING_SUFFIX, VehicleModel
+from .vehicle import SIZING_SUFFIX, VehicleModel, names_a_file
 from .vehicle_file import VehicleFileError, _Section, show_value
 
 __all__ = ["CLOSURE_STATUS", "Sizing", "SizingError", "close_vehicle", "load_sizing", "scaled_model"]
@@ -162,7 +162,7 @@ def load_sizing(name_or_path: str | Path) -> Sizing:
     """
     text = str(name_or_path)
     path = Path(text)
-    if not (isinstance(name_or_path, Path) or path.suffix == ".toml" or "/" in text or path.exists()):
+    if not names_a_file(name_or_path):
         folder = resources.files("eclimb.runtime.vehicles")
         shipped = sorted(p.name[:-len(SIZING_SUFFIX)] for p in folder.iterdir() if p.name.endswith(SIZING_SUFFIX))
         if text not in shipped:

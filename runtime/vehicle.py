@@ -463,6 +463,13 @@ def shipped_vehicles() -> list[str]:
                   if p.name.endswith(".toml") and not p.name.endswith(SIZING_SUFFIX))
 
 
+def names_a_file(name_or_path: str | Path) -> bool:
+    """Whether a vehicle (or sizing) argument is a file's path rather than a shipped
+    name: a Path, a ``.toml`` name, something that exists, or anything with a ``/``."""
+    text = str(name_or_path)
+    return isinstance(name_or_path, Path) or text.endswith(".toml") or "/" in text or Path(text).exists()
+
+
 def load_vehicle(name_or_path: str | Path) -> Vehicle:
     """Load a shipped vehicle by name, or a vehicle file by path.
 
@@ -483,7 +490,7 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
     """
     text = str(name_or_path)
     path = Path(text)
-    if isinstance(name_or_path, Path) or path.suffix == ".toml" or path.exists() or "/" in text:
+    if names_a_file(name_or_path):
         if not path.is_file():
             raise VehicleFileError(f"{text}: no such vehicle file")
     else:

@@ -46,5 +46,5 @@ def test_chosen_pairs_and_bad_requests():
         transition_arcs(table, 190_000.0, 0.0, pairs=[(0.7, 1.5)])
     with pytest.raises(ValueError, match=r"pairs: \(0.4, 1.5\): expected n1 in"):
         transition_arcs(table, 190_000.0, 0.0, pairs=[(0.4, 1.5)])
-    with pytest.raises(ValueError, match=r"sha256 .* is not the table's"):
+    with pytest.raises(eclimb.TableError, match=r"vehicle_sha256=.*the sha256 of vehicle 'f4'.*built for another vehicle"):
         transition_arcs(table, 190_000.0, 0.0, vehicle="f4")
