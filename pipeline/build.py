@@ -16,13 +16,13 @@ import json
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from eclimb.runtime.atmosphere import Atmosphere
+from eclimb.runtime.atomic import atomic_write
 from eclimb.runtime.earth import coriolis_omega_gamma
 from eclimb.runtime.table import TABLE_FORMAT, table_encoding
 from eclimb.runtime.vehicle import Vehicle, load_vehicle
@@ -479,16 +479,6 @@ def write_table(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise ValueError(f"--out {str(path)!r}: folder {str(folder)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    os.close(fd)
-    try:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=table_encoding(ds))
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes the file private; a table is not
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    encoding = table_encoding(ds)
+    atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding))
     return path

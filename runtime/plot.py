@@ -33,9 +33,10 @@ def energy_state_path(ds: xr.Dataset, guidance) -> tuple[np.ndarray, np.ndarray]
     return h, np.where(np.isfinite(h), V / a, np.nan)
 
 
-def plot_flight(ds: xr.Dataset, guidance, path) -> None:
+def plot_flight(ds: xr.Dataset, guidance, path, format: str | None = None) -> None:
     """Altitude against Mach (flown, and the energy-state path), and the throttles and
-    load factor against time; written to ``path`` (any format matplotlib writes)."""
+    load factor against time; written to ``path`` (any ``format`` matplotlib writes; by
+    default the one its extension names)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -71,11 +72,11 @@ def plot_flight(ds: xr.Dataset, guidance, path) -> None:
     if math.isfinite(float(np.nanmax(ds["n"].values))):
         bx.set_ylim(min(-0.1, float(np.nanmin(ds["n"].values)) - 0.1), max(1.1, float(np.nanmax(ds["n"].values)) + 0.1))
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format=format)
     plt.close(fig)
 
 
-def plot_closure(ds: xr.Dataset, path=None):
+def plot_closure(ds: xr.Dataset, path=None, format: str | None = None):
     """Take-off gross mass and empty mass of a sizing closure against K (the paper's
     Fig. 2 form), each with its least value marked; written to ``path`` if given.
 
@@ -116,6 +117,6 @@ def plot_closure(ds: xr.Dataset, path=None):
                       f"(a = {a['structure_fraction']:g}, b = {a['propellant_volume_mass']:g} kg/m$^3$)", fontsize=10)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=110, format=format)
         plt.close(fig)
     return fig

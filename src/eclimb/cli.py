@@ -202,31 +202,18 @@ def _check_outputs(out, plot) -> None:
 
 
 def _write_outputs(ds, out, plot, draw) -> list[str]:
-    """Write ``ds`` to ``out`` (.nc or .csv) and ``draw(tmp_path)`` to ``plot``, each to a
-    temporary name first, then renamed: an error leaves neither a partial file nor the
-    temporary one. Returns the "wrote" lines."""
-    import os
-    import tempfile
+    """Write ``ds`` to ``out`` (.nc or .csv) and ``draw(path, format)`` to ``plot``, each
+    through :func:`~eclimb.runtime.atomic.atomic_write` (whole or not at all, with the mode
+    the umask implies). Returns the "wrote" lines."""
+    from eclimb.runtime.atomic import atomic_write
 
     lines = []
-    for target, writer in ((out, None), (plot, draw)):
-        if target is None:
-            continue
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=target.suffix, dir=target.parent or ".")
-        os.close(fd)
-        try:
-            if writer is not None:
-                writer(tmp)
-            elif target.suffix == ".csv":
-                _write_csv(ds, tmp)
-            else:
-                ds.to_netcdf(tmp)
-            os.replace(tmp, target)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        lines.append(f"wrote       {target}")
+    if out is not None:
+        atomic_write(out, (lambda tmp: _write_csv(ds, tmp)) if out.suffix == ".csv" else ds.to_netcdf)
+        lines.append(f"wrote       {out}")
+    if plot is not None:
+        atomic_write(plot, lambda tmp: draw(tmp, plot.suffix[1:] or "png"))
+        lines.append(f"wrote       {plot}")
     return lines
 
 
@@ -258,10 +245,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
         lines.append(f"warning     left the table's range at t = {a['out_of_table_time']:.1f} s "
                      f"(E = {a['out_of_table_energy']:.0f} m)")
 
-    def draw(path):
+    def draw(path, format):
         from eclimb.runtime.plot import plot_flight
 
-        plot_flight(ds, guidance, path)
+        plot_flight(ds, guidance, path, format)
 
     lines += _write_outputs(ds, out, plot, draw)
     print("\n".join(lines))
@@ -316,10 +303,10 @@ def cmd_close(args: argparse.Namespace) -> int:
                      f"{100 * (1 - W[best] / W[0]):.1f} % below K = 0; empty mass {ds.empty_mass.values[best]:.0f} kg, "
                      f"{100 * (1 - ds.empty_mass.values[best] / ds.empty_mass.values[0]):.1f} % below K = 0")
 
-    def draw(path):
+    def draw(path, format):
         from eclimb.runtime.plot import plot_closure
 
-        plot_closure(ds, path)
+        plot_closure(ds, path, format)
 
     lines += _write_outputs(ds, out, plot, draw)
     print("\n".join(lines))
