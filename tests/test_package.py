@@ -3,7 +3,7 @@
 import os
 import subprocess
 import sys
-import venv
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -31,25 +31,39 @@ def test_runtime_does_not_import_pipeline():
 
 
 @pytest.mark.slow
-def test_non_editable_install_loads_a_shipped_vehicle(tmp_path):
-    """`pip install .` into a fresh environment ships the vehicle and sizing files and no bare
-    runtime/pipeline module."""
-    env_dir = tmp_path / "venv"
-    venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
-    py = env_dir / ("Scripts" if os.name == "nt" else "bin") / "python"
+def test_the_wheel_ships_the_data_and_loads_a_shipped_vehicle(tmp_path):
+    """The wheel a user's `pip install .` builds holds the vehicle, sizing and mission files
+    and the tables, and no bare runtime/pipeline package; unpacked on its own (no checkout
+    on the path), it imports and loads a shipped vehicle with the running environment's
+    dependencies, however that environment was made (a venv, the system interpreter)."""
+    wheels = tmp_path / "wheels"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"
-    build = subprocess.run([str(py), "-m", "pip", "install", "--no-deps", "--quiet", str(ROOT)],
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(wheels), str(ROOT)],
                            capture_output=True, text=True, env=env)
     assert build.returncode == 0, build.stdout + build.stderr
+    (wheel,) = wheels.glob("eclimb-*.whl")
+    with zipfile.ZipFile(wheel) as z:
+        names = set(z.namelist())
+        site = tmp_path / "site"
+        z.extractall(site)
+    for shipped in ("eclimb/runtime/vehicles/ssto.toml", "eclimb/runtime/vehicles/f4.toml",
+                    "eclimb/runtime/vehicles/ssto.sizing.toml", "eclimb/runtime/missions/ssto.toml",
+                    "eclimb/tables/ssto.nc", "eclimb/tables/f4.nc", "eclimb/cli.py"):
+        assert shipped in names, shipped
+    tops = {n.split("/")[0] for n in names}
+    assert {t for t in tops if not t.startswith("eclimb")} == set(), tops  # no bare runtime/, pipeline/
     code = ("import eclimb, pathlib, importlib.util; v = eclimb.load_vehicle('ssto'); "
             "print(pathlib.Path(eclimb.__file__).resolve()); print(v.sha256, eclimb.load_sizing('ssto').vehicle); "
+            "print(eclimb.open_table('f4').attrs['vehicle']); "
             "print(importlib.util.find_spec('runtime'), importlib.util.find_spec('pipeline'))")
-    out = subprocess.run([str(py), "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env)
+    env["PYTHONPATH"] = str(site)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env)
     assert out.returncode == 0, out.stderr
-    where, sha, bare = out.stdout.strip().splitlines()
-    assert Path(where).is_relative_to(env_dir.resolve()), where  # the installed copy, not the checkout
+    where, sha, table, bare = out.stdout.strip().splitlines()
+    assert Path(where).is_relative_to(site.resolve()), where  # the unpacked wheel, not the checkout
     assert sha == eclimb.load_vehicle("ssto").sha256 + " ssto"
+    assert table == "f4"
     assert bare == "None None"
 
 
@@ -79,3 +93,29 @@ def test_cli_bad_vehicle_is_one_line_without_traceback(tmp_path):
     debug = subprocess.run([sys.executable, "-m", "eclimb.cli", "--debug", "vehicle", "show", str(bad)],
                            capture_output=True, text=True)
     assert debug.returncode != 0 and "Traceback" in debug.stderr
+
+
+def _readme_commands() -> list[str]:
+    """The README's two commands: the first two indented lines before its first heading."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    head = text.split("\n## ", 1)[0]
+    return [ln.strip() for ln in head.splitlines() if ln.startswith("    ") and ln.strip()][:2]
+
+
+def test_ci_runs_the_readme_commands_in_a_fresh_venv():
+    """CI sees what a new user sees: a fresh virtual environment, then the README's two
+    commands as written (install + main job, install + tests)."""
+    install, tests = _readme_commands()
+    assert install.startswith("pip install") and "eclimb" in install, install
+    assert tests.startswith("pip install") and "pytest" in tests, tests
+    ci = [ln.strip() for ln in (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()]
+    venv_line = next(i for i, ln in enumerate(ci) if ln.startswith("python3 -m venv"))
+    activate = next(i for i, ln in enumerate(ci) if ln.startswith("source ") and ln.endswith('/bin/activate"'))
+    assert venv_line < activate < ci.index(install) < ci.index(tests)
+
+
+def test_sources_are_pyflakes_clean():
+    """No unused import or variable, no undefined name, in the package, tests and benchmarks."""
+    out = subprocess.run([sys.executable, "-m", "pyflakes", "runtime", "pipeline", "src", "tests", "benchmarks"],
+                         capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stdout + out.stderr
