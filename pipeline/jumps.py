@@ -16,7 +16,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .energy_state import Problem, branch_values, maximise, speed_range
+from ..runtime.constants import G_STANDARD
+from .energy_state import Problem, _altitude, _eval_J, branch_values, maximise, speed_range
 
 __all__ = ["JUMP_KINDS", "Jumps", "find_jump_cells", "refine_jumps"]
 
@@ -76,6 +77,66 @@ def _track(pb: Problem, E, m, K, V_guess, half_width, settings):
     lo = np.clip(V_guess - half_width, lo_r, hi_r)
     hi = np.clip(V_guess + half_width, lo_r, hi_r)
     return maximise(pb, E, m, K, lo, hi, settings, n_grid=settings["jump_window_points"], window=True)
+
+
+def _altitude_slope(pb: Problem, E, V, dV_dE):
+    """dh/dE along a path V(E) through Eq. 2: h from y = E − V²/(2 g_s) (flat: h = y;
+    spherical: h = y R/(R − y), dh/dy = R²/(R − y)²)."""
+    dy = 1.0 - V * dV_dE / G_STANDARD
+    if pb.flat_earth:
+        return dy
+    y = E - V * V / (2.0 * G_STANDARD)
+    return dy * (pb.radius / (pb.radius - y)) ** 2
+
+
+def _branch_slope(pb: Problem, E, m, K, mx, side: int, V_guess, s_guess, half_width, settings):
+    """dh*/dE of the tracked branch ``mx`` (column 0) at E, for γ of Eq. 17.
+
+    An interior maximum moves with E as dV*/dE = −J_VE / J_VV (the implicit function
+    theorem on ∂J/∂V = 0), with J's derivatives from central differences at fixed speeds
+    around V* on the maximum's own vertex. The stencil spans ±Δh of altitude
+    (``jump_slope_altitude_step``: hV = g_s Δh / V*, hE = Δh), several cells of the
+    tabulated atmosphere, whose linear interpolation puts a kink in J at every node: a
+    derivative taken inside one cell differs from the smooth atmosphere's by several
+    per cent (7 % at the F-4's jump), one taken across four agrees with a 1 m atmosphere
+    to 3e-3. It is also well conditioned: golden section leaves V* uncertain at about √ε
+    of the speed (at the top of a maximum J is flat to rounding), and the old finite
+    difference of two such maxima a few metres of energy apart turned that into 1e-4 of
+    γ between CPUs whose vector maths differ in the last bit; here it moves the stencil
+    by a few 1e-6 of its width.
+
+    A maximum on a constraint edge (or whose stencil leaves the feasible set) moves along
+    the edge instead: the secant of two edge speeds Δh of energy apart on the branch's own
+    side (``side`` −1 below E, +1 above), each bisected to the last bit of V.
+    """
+    V = mx.V[:, 0]
+    slope = np.full(V.shape, np.nan)
+    exists = np.isfinite(V)
+    dh = settings["jump_slope_altitude_step"]
+    i = np.flatnonzero(exists & (mx.constraint[:, 0] == 0))
+    Vi, Ei = V[i], E[i]
+    hV = G_STANDARD * dh / Vi
+
+    def J(dEi, dVi):
+        return _eval_J(pb, Ei + dEi, Vi + dVi, m[i], K[i], mx.vertex[i, 0], settings)[0]
+
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        J_VV = (J(0.0, hV) - 2.0 * J(0.0, 0.0) + J(0.0, -hV)) / (hV * hV)
+        J_VE = (J(dh, hV) - J(dh, -hV) - J(-dh, hV) + J(-dh, -hV)) / (4.0 * dh * hV)
+        dV_dE = -J_VE / J_VV
+    interior = np.isfinite(dV_dE) & (J_VV < 0.0)
+    slope[i[interior]] = _altitude_slope(pb, Ei[interior], Vi[interior], dV_dE[interior])
+    edge = exists & np.isnan(slope)
+    if edge.any():
+        fine = dict(settings, edge_iterations=60)  # bisection to the last bit of V
+        i = np.flatnonzero(edge)
+        dE = side * dh
+        here = _track(pb, E[i], m[i], K[i], V_guess[i], half_width[i], fine)
+        there = _track(pb, E[i] + dE, m[i], K[i], V_guess[i] + s_guess[i] * dE, half_width[i], fine)
+        h_here = _altitude(pb, E[i], here.V[:, 0])
+        h_there = _altitude(pb, E[i] + dE, there.V[:, 0])
+        slope[i] = (h_there - h_here) / dE
+    return slope
 
 
 def refine_jumps(pb: Problem, energy: np.ndarray, column: np.ndarray, cell: np.ndarray, mass: np.ndarray,
@@ -159,20 +220,15 @@ def refine_jumps(pb: Problem, energy: np.ndarray, column: np.ndarray, cell: np.n
         mxA = _track(pb, EA, m, k, guess_A(EA), half, settings)
     if np.any(EB != Ebar):
         mxB = _track(pb, EB, m, k, guess_B(EB), half, settings)
-    # Branch slopes dh/dE, one-sided on each branch's own side of the jump.
-    dE = settings["jump_slope_fraction"] * (energy[cell + 1] - energy[cell])
-    VA_bar = np.where(np.isnan(mxA.V[:, 0]), guess_A(EA), mxA.V[:, 0])
-    VB_bar = np.where(np.isnan(mxB.V[:, 0]), guess_B(EB), mxB.V[:, 0])
-    mxA_prev = _track(pb, EA - dE, m, k, VA_bar - sA * dE, half, settings)
-    mxB_next = _track(pb, EB + dE, m, k, VB_bar + sB * dE, half, settings)
+    # Branch slopes dh*/dE, each on its own side of the jump (see _branch_slope).
     vA = branch_values(pb, EA, m, k, mxA, settings)
     vB = branch_values(pb, EB, m, k, mxB, settings)
-    hA_prev = branch_values(pb, EA - dE, m, k, mxA_prev, settings)["h"][:, 0]
-    hB_next = branch_values(pb, EB + dE, m, k, mxB_next, settings)["h"][:, 0]
     h1, h2 = vA["h"][:, 0], vB["h"][:, 0]
     V1, V2 = mxA.V[:, 0], mxB.V[:, 0]
-    s1 = (h1 - hA_prev) / dE * vA["P"][:, 0] / V1
-    s2 = (hB_next - h2) / dE * vB["P"][:, 0] / V2
+    VA_bar = np.where(np.isnan(V1), guess_A(EA), V1)
+    VB_bar = np.where(np.isnan(V2), guess_B(EB), V2)
+    s1 = _branch_slope(pb, EA, m, k, mxA, -1, VA_bar, sA, half, settings) * vA["P"][:, 0] / V1
+    s2 = _branch_slope(pb, EB, m, k, mxB, 1, VB_bar, sB, half, settings) * vB["P"][:, 0] / V2
     # |sin γ| > 1: the branch's path is steeper than vertical, γ does not exist (NaN)
     s1, s2 = (np.where(np.abs(s) <= 1.0, s, np.nan) for s in (s1, s2))
     kind = np.where(h1 > h2, 1, 2).astype(np.int8)

@@ -84,9 +84,14 @@ def test_a_rebuilt_slice_equals_the_shipped_table(name):
     for var in ("jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2"):
         np.testing.assert_allclose(rebuilt[var].values[mine, 0, 0], shipped[var].values[theirs, 0, 0], rtol=1e-6,
                                    err_msg=var)
-    for var in ("jump_gamma1", "jump_gamma2"):  # finite differences of h*: looser
-        np.testing.assert_allclose(rebuilt[var].values[mine, 0, 0], shipped[var].values[theirs, 0, 0], rtol=1e-4,
-                                   atol=1e-6, err_msg=var)
+    # γ1, γ2 come from the implicit derivative dV*/dE = -J_VE/J_VV on a stencil that does
+    # not depend on where golden section stopped (pipeline/jumps.py, _branch_slope): with
+    # numpy's AVX-512 and AVX2 kernels disabled they move by 3e-12 relative. What the
+    # physics allows is looser than 1e-6: γ enters V̄ through exp((γ2² − γ1²)/2) (Eq. 19),
+    # so 1e-6 of γ ≈ 0.1 rad moves V̄ by 1e-8, far inside the departure's 0.05 m/s.
+    for var in ("jump_gamma1", "jump_gamma2"):
+        np.testing.assert_allclose(rebuilt[var].values[mine, 0, 0], shipped[var].values[theirs, 0, 0], rtol=1e-6,
+                                   atol=1e-9, err_msg=var)
     # the transitions of those jumps: the same outcome for every pair, the same numbers
     # within the departure search's own tolerance (it stops when all lanes of a task are
     # within 0.05 m/s, so a task with other lanes may stop an iteration earlier or later)

@@ -17,10 +17,10 @@ CASES = {
 }
 
 
-def _jumps(name, atmosphere, mass=None):
+def _jumps(name, atmosphere):
     objective, flat, om, energy = CASES[name]
     v = eclimb.load_vehicle(name)
-    m = v.default_mass if mass is None else mass
+    m = v.default_mass
     es = eclimb.energy_state(v, energy, m, objective=objective, flat_earth=flat, omega_gamma=om,
                              atmosphere=atmosphere)
     h = es.h.values.T[:, :, None]
@@ -32,10 +32,16 @@ def _jumps(name, atmosphere, mass=None):
     return v, jumps
 
 
+@pytest.fixture(scope="module")
+def transonic_jumps(atmosphere):
+    """The transonic jump of each vehicle at its default mass, found once for the module."""
+    return {name: _jumps(name, atmosphere) for name in CASES}
+
+
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_transonic_dive_exists_and_its_maxima_are_equal(name, atmosphere):
+def test_transonic_dive_exists_and_its_maxima_are_equal(name, atmosphere, transonic_jumps):
     objective, flat, om, energy = CASES[name]
-    v, j = _jumps(name, atmosphere)
+    v, j = transonic_jumps[name]
     assert j.E.size == 1, f"{name}: expected exactly one jump in the transonic region, got {j.E.size}"
     Ebar = float(j.E[0])
     assert int(j.kind[0]) == 1  # dive
@@ -58,10 +64,10 @@ def test_transonic_dive_exists_and_its_maxima_are_equal(name, atmosphere):
           f"gamma {np.degrees(j.gamma1[0]):.2f} / {np.degrees(j.gamma2[0]):.2f} deg")
 
 
-def test_ssto_dive_matches_the_vehicle_data_check(atmosphere):
+def test_ssto_dive_matches_the_vehicle_data_check(transonic_jumps):
     """The vehicle README's energy-state check at 190 t: Ē ≈ 12.4 km, from 8.1 km at
     M 0.94 to 4.5 km at M 1.22 (our own implementation of the same model)."""
-    _, j = _jumps("ssto", atmosphere)
+    _, j = transonic_jumps["ssto"]
     assert j.E[0] == pytest.approx(12.4e3, abs=0.3e3)
     assert j.h1[0] == pytest.approx(8.1e3, abs=0.3e3)
     assert j.h2[0] == pytest.approx(4.5e3, abs=0.3e3)
@@ -100,3 +106,42 @@ def test_jump_slots_follow_each_jump_across_columns():
     assert slots[(0, 0)] == [0, 1, 2]
     assert slots[(1, 0)] == [0]  # the main dive keeps slot 0
     assert slots[(0, 1)] == [0, 3]  # the climb near orbit energy is a slot of its own, last by energy
+
+
+def _slope_at_jump(name, jumps, atmosphere, side, V_shift=0.0):
+    """dh*/dE on one side of the transonic jump (the branch's own side), by the build's
+    _branch_slope, with the tracked maximum's speed shifted by V_shift."""
+    from eclimb.pipeline.jumps import _branch_slope, _track
+
+    objective, flat, om, _ = CASES[name]
+    v, j = jumps[name]
+    pb = make_problem(v, objective=objective, flat_earth=flat, omega_gamma=om, atmosphere=atmosphere)
+    E = j.E[:1]
+    V0 = (j.V1 if side < 0 else j.V2)[:1]
+    m, K, half = np.array([v.default_mass]), np.zeros(1), np.array([20.0])
+    mx = _track(pb, E, m, K, V0, half, DEFAULT_SETTINGS)
+    mx = mx._replace(V=mx.V + V_shift)
+    return float(_branch_slope(pb, E, m, K, mx, side, V0, np.zeros(1), half, DEFAULT_SETTINGS)[0])
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+@pytest.mark.parametrize("side", [-1, 1])
+def test_branch_slope_is_the_smooth_atmospheres(name, side, transonic_jumps, atmosphere):
+    """γ at a jump comes from dh*/dE of the branch. The tabulated atmosphere (linear in
+    log ρ every 25 m) puts a kink in P/Φ at every node; the slope must be the one of the
+    physical, smooth atmosphere: a 2 m tabulation, 12 times finer, agrees to 1 %."""
+    coarse = _slope_at_jump(name, transonic_jumps, atmosphere, side)
+    fine = _slope_at_jump(name, transonic_jumps, eclimb.Atmosphere.us76(step=2.0), side)
+    assert coarse == pytest.approx(fine, rel=1e-2), (coarse, fine)
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+@pytest.mark.parametrize("side", [-1, 1])
+def test_branch_slope_is_well_conditioned(name, side, transonic_jumps, atmosphere):
+    """Golden section leaves V* uncertain at about √ε of the speed (1e-5 m/s on these
+    branches), and CPUs whose vector maths differ in the last bit land anywhere inside
+    that: the slope, and so γ1, γ2, must not notice (1e-7 relative for a 1e-5 m/s shift;
+    the old finite difference of two maxima 6 m of energy apart moved 1e-4 for less)."""
+    base = _slope_at_jump(name, transonic_jumps, atmosphere, side)
+    for shift in (-1e-5, 1e-5):
+        assert _slope_at_jump(name, transonic_jumps, atmosphere, side, V_shift=shift) == pytest.approx(base, rel=1e-7)
