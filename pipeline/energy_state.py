@@ -22,6 +22,8 @@ import xarray as xr
 from eclimb.runtime.atmosphere import Atmosphere, AtmosphereTable, atmosphere_state
 from eclimb.runtime.constants import EARTH_RADIUS, G_STANDARD
 from eclimb.runtime.eom import OBJECTIVES
+from eclimb.runtime.jit import jit
+from eclimb.runtime.scalar import airbreather_s, atmosphere_s, lowest_alpha_root_s, rocket_s
 from eclimb.runtime.vehicle import (
     Vehicle,
     VehicleModel,
@@ -169,6 +171,10 @@ def _gravity(pb: Problem, h):
     return G_STANDARD * (pb.radius / (pb.radius + h)) ** 2
 
 
+#: Width of the final bracket of the α root of the energy-state solve. [rad]
+ALPHA_ROOT_TOLERANCE = 1e-9
+
+
 def solve_alpha(pb: Problem, h, V, m, pi_a, pi_r, *, scan_step: float = 0.0873, iterations: int = 30,
                 load_factor=None):
     """Angle of attack from Eq. 7: ``T_γ(α) + L(α) = m (g − V²/(R+h) − 2 Ω_γ V)``.
@@ -198,95 +204,38 @@ def solve_alpha(pb: Problem, h, V, m, pi_a, pi_r, *, scan_step: float = 0.0873, 
 
     Notes
     -----
-    The air-breather's thrust is affine in α in both engine models (capture area
-    ∝ 1 + k_α α, or independent of α), so it is evaluated at the two α limits once and
-    interpolated; the aerodynamics are evaluated at every iterate.
+    One compiled loop over :func:`~eclimb.runtime.scalar.lowest_alpha_root_s`, the
+    runtime's own normal-force residual: a scan brackets the lowest crossing from below,
+    Illinois iterations refine it to 1e-9 rad. The air-breather's thrust is affine in α
+    in both engine models (capture area ∝ 1 + k_α α, or independent of α), so it is
+    evaluated at the two α limits once and interpolated; the aerodynamics are evaluated
+    at every iterate.
     """
-    model = pb.model
     h, V, m, pi_a, pi_r = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (h, V, m, pi_a, pi_r)))
-    atm = atmosphere_state(pb.atmosphere, h)
-    mach = V / atm.speed_of_sound
-    q_s = 0.5 * atm.density * V * V * model.area
-    a0, a1 = model.alpha_min, model.alpha_max
-    t_lo = pi_a * airbreather_max_thrust(model, mach, V, h, a0, atm)[0]
-    t_hi = pi_a * airbreather_max_thrust(model, mach, V, h, a1, atm)[0]
-    t_r = pi_r * rocket_max_thrust(model, atm.pressure)[0]
     if load_factor is None:
         need = _normal_force_needed(pb, h, V, m, _gravity(pb, h))
     else:
-        need = np.broadcast_to(np.asarray(load_factor, dtype=np.float64) * m * _gravity(pb, h), h.shape)
-    fv = model.thrust_vector_factor
-
-    def f(alpha):
-        s = (alpha - a0) / (a1 - a0)
-        t_a = t_lo + s * (t_hi - t_lo)
-        cl, _ = aerodynamic_coefficients(model, mach, alpha)
-        normal = fv * (t_a * np.sin(alpha + model.ab_offset) + t_r * np.sin(alpha + model.rk_offset))
-        return q_s * cl + normal - need
-
-    # Coarse scan: the first sign change from below to at-or-above the needed force.
-    scan = np.linspace(a0, a1, max(3, int(np.ceil((a1 - a0) / scan_step)) + 1))
-    lo = np.full(h.shape, np.nan)
-    hi = np.full(h.shape, np.nan)
-    f_lo = np.full(h.shape, np.nan)
-    f_hi = np.full(h.shape, np.nan)
-    found = np.zeros(h.shape, dtype=bool)
-    prev_a = scan[0]
-    prev_f = f(np.full(h.shape, prev_a))
-    exact = prev_f == 0.0
-    for a in scan[1:]:
-        cur_f = f(np.full(h.shape, a))
-        hit = ~found & (prev_f < 0.0) & (cur_f >= 0.0)
-        lo = np.where(hit, prev_a, lo)
-        hi = np.where(hit, a, hi)
-        f_lo = np.where(hit, prev_f, f_lo)
-        f_hi = np.where(hit, cur_f, f_hi)
-        found |= hit
-        prev_a, prev_f = a, cur_f
-    alpha = np.where(exact, a0, np.nan)
-    found &= ~exact
-    if not found.any():
-        return alpha
-    idx = np.flatnonzero(found.ravel())
-    sub = lambda x: x.ravel()[idx]  # noqa: E731
-    lo, hi, f_lo, f_hi = sub(lo), sub(hi), sub(f_lo), sub(f_hi)
-    mach_s, q_s_s, t_lo_s, t_hi_s, t_r_s, need_s = (sub(x) for x in (mach, q_s, t_lo, t_hi, t_r, need))
-
-    def f_sub(alpha, keep):
-        s = (alpha - a0) / (a1 - a0)
-        t_a = t_lo_s[keep] + s * (t_hi_s[keep] - t_lo_s[keep])
-        cl, _ = aerodynamic_coefficients(model, mach_s[keep], alpha)
-        normal = fv * (t_a * np.sin(alpha + model.ab_offset) + t_r_s[keep] * np.sin(alpha + model.rk_offset))
-        return q_s_s[keep] * cl + normal - need_s[keep]
-
-    # Illinois iterations, all points at once; converged points drop out.
-    root = 0.5 * (lo + hi)
-    active = np.arange(lo.size)
-    side = np.zeros(lo.size, dtype=np.int8)
-    tol = 1e-9  # rad
-    for _ in range(int(iterations)):
-        if active.size == 0:
-            break
-        a, b, fa, fb = lo[active], hi[active], f_lo[active], f_hi[active]
-        c = (a * fb - b * fa) / (fb - fa)
-        c = np.where(np.isfinite(c) & (c > a) & (c < b), c, 0.5 * (a + b))
-        fc = f_sub(c, active)
-        root[active] = c
-        left = fc < 0.0  # root in [c, b]
-        st = side[active]
-        # Illinois: halve the retained end's value when the same end survives twice.
-        new_fb = np.where(left & (st == 1), 0.5 * fb, fb)
-        new_fa = np.where(~left & (st == -1), 0.5 * fa, fa)
-        lo[active] = np.where(left, c, a)
-        f_lo[active] = np.where(left, fc, new_fa)
-        hi[active] = np.where(left, b, c)
-        f_hi[active] = np.where(left, new_fb, fc)
-        side[active] = np.where(left, 1, -1)
-        done = (fc == 0.0) | (hi[active] - lo[active] < tol)
-        active = active[~done]
-    out = alpha.ravel().copy()
-    out[idx] = root
+        need = np.asarray(load_factor, dtype=np.float64) * m * _gravity(pb, h)
+    need = np.broadcast_to(need, h.shape)
+    flat = [np.ascontiguousarray(x, dtype=np.float64).ravel() for x in (h, V, m, pi_a, pi_r, need)]
+    out = np.empty(flat[0].shape[0])
+    _alpha_loop(pb.model, pb.atmosphere, *flat, float(scan_step), int(iterations), out)
     return out.reshape(h.shape)
+
+
+@jit
+def _alpha_loop(model, atm_table, h, V, m, pi_a, pi_r, need, scan_step, iterations, out):
+    a0 = model.alpha_min
+    a1 = model.alpha_max
+    for k in range(h.shape[0]):
+        temperature, pressure, density, sound = atmosphere_s(atm_table, h[k])
+        mach = V[k] / sound
+        q_s = 0.5 * density * V[k] * V[k] * model.area
+        t_a0 = pi_a[k] * airbreather_s(model, mach, V[k], h[k], a0, temperature, pressure, density, sound)[0]
+        t_a1 = pi_a[k] * airbreather_s(model, mach, V[k], h[k], a1, temperature, pressure, density, sound)[0]
+        t_r = pi_r[k] * rocket_s(model, pressure)[0]
+        out[k] = lowest_alpha_root_s(model, mach, q_s, t_a0, t_a1, t_r, need[k], scan_step, iterations,
+                                     ALPHA_ROOT_TOLERANCE)
 
 
 class VertexValues(NamedTuple):

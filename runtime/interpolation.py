@@ -3,8 +3,10 @@
 Construction (:func:`table1d`, :func:`table2d`) runs once, when a vehicle is loaded,
 and precomputes everything that does not depend on the query (PCHIP node slopes along
 the last axis, the piecewise-polynomial coefficients of a tensor cubic spline).
-Evaluation (:func:`interp1d`, :func:`interp2d`) is plain array arithmetic on the
-NamedTuples of arrays these return, so a JIT can compile it unchanged.
+Evaluation has one implementation: the compiled kernels :func:`interp1d_s` and
+:func:`interp2d_s` (one point, on the NamedTuples of arrays these return), which the
+flight integrator calls directly; :func:`interp1d` and :func:`interp2d`, which take
+arrays, are compiled loops over them.
 
 Methods
 -------
@@ -30,7 +32,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["METHODS", "Table1D", "Table2D", "table1d", "table2d", "interp1d", "interp2d", "pchip_slopes"]
+from .jit import jit, kernel
+
+__all__ = ["METHODS", "Table1D", "Table2D", "table1d", "table2d", "interp1d", "interp2d", "interp1d_s", "interp2d_s",
+           "pchip_slopes"]
 
 #: Interpolation methods by name, with the integer code kernels branch on.
 METHODS = {"linear": 0, "pchip": 1, "cubic": 2}
@@ -148,87 +153,215 @@ def table2d(x, y, values, method: str = "pchip", extrapolate: bool = False) -> T
 
 
 # --------------------------------------------------------------------------------------
-# Evaluation
+# Evaluation: one point (the kernels)
 
-def _cell(x: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Index i of the cell [x[i], x[i+1]] holding q, clipped to the table."""
-    return np.clip(np.searchsorted(x, q, side="right") - 1, 0, x.shape[0] - 2)
+@kernel
+def _cell_s(x: np.ndarray, q: float) -> int:
+    """Index i of the cell [x[i], x[i+1]] holding q, clipped to [0, len(x) − 2].
+
+    Same as ``clip(searchsorted(x, q, side="right") - 1, 0, len(x) - 2)``.
+    """
+    lo = 0
+    hi = x.shape[0] - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if x[mid] <= q:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
-def _hermite(t, h, y0, y1, d0, d1):
+@kernel
+def _clip_s(q: float, lo: float, hi: float) -> float:
+    if q < lo:
+        return lo
+    if q > hi:
+        return hi
+    return q
+
+
+@kernel
+def _hermite_s(t: float, h: float, y0: float, y1: float, d0: float, d1: float) -> float:
     t2 = t * t
     t3 = t2 * t
     return ((2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + t) * h * d0
             + (-2.0 * t3 + 3.0 * t2) * y1 + (t3 - t2) * h * d1)
 
 
-def interp1d(table: Table1D, q):
-    """Evaluate a 1-D table at ``q`` (clamped to the nodes)."""
-    q = np.clip(np.asarray(q, dtype=np.float64), table.x[0], table.x[-1])
-    i = _cell(table.x, q)
-    x0 = table.x[i]
-    h = table.x[i + 1] - x0
+@kernel
+def _sign_s(x: float) -> float:
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    if x == 0.0:
+        return 0.0
+    return x  # NaN, as np.sign
+
+
+@kernel
+def _edge_slope_s(h0: float, h1: float, m0: float, m1: float) -> float:
+    """Three-point shape-preserving end slope (as :func:`_edge_slope` on arrays)."""
+    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    if _sign_s(d) != _sign_s(m0):
+        d = 0.0
+    if _sign_s(m0) != _sign_s(m1) and abs(d) > 3.0 * abs(m0):
+        d = 3.0 * m0
+    return d
+
+
+@kernel
+def _interior_slope_s(h_prev: float, h_next: float, m_prev: float, m_next: float) -> float:
+    """Weighted harmonic mean of two secants, 0 at an extremum (as :func:`_interior_slope` on arrays)."""
+    if _sign_s(m_prev) != _sign_s(m_next) or m_prev == 0.0 or m_next == 0.0:
+        return 0.0
+    w1 = 2.0 * h_next + h_prev
+    w2 = h_next + 2.0 * h_prev
+    return (w1 + w2) / (w1 / m_prev + w2 / m_next)
+
+
+@kernel
+def interp1d_s(table: Table1D, q: float) -> float:
+    """Evaluate a 1-D table at one point; the kernel of :func:`interp1d`.
+
+    Parameters
+    ----------
+    table : Table1D
+        Linear (method 0) or PCHIP (method 1) table.
+    q : float
+        Query, clamped to the nodes. [unit of ``table.x``]
+
+    Returns
+    -------
+    float
+        Interpolated value. [unit of ``table.y``]
+    """
+    x = table.x
+    q = _clip_s(q, x[0], x[x.shape[0] - 1])
+    i = _cell_s(x, q)
+    x0 = x[i]
+    h = x[i + 1] - x0
     if table.method == 0:
         w = (q - x0) / h
         return table.y[i] * (1.0 - w) + table.y[i + 1] * w
-    return _hermite((q - x0) / h, h, table.y[i], table.y[i + 1], table.d[i], table.d[i + 1])
+    return _hermite_s((q - x0) / h, h, table.y[i], table.y[i + 1], table.d[i], table.d[i + 1])
 
 
-def _row_values(table: Table2D, row, j, v, w):
-    """Values of the 2-D table along y at query (row, cell j, fraction w, offset v)."""
+@kernel
+def _row_value_s(table: Table2D, row: int, j: int, w: float) -> float:
+    """Value along y of row ``row`` at cell j, fraction w."""
     y0 = table.values[row, j]
     y1 = table.values[row, j + 1]
     if table.method == 0:
         return y0 * (1.0 - w) + y1 * w
     hy = table.y[j + 1] - table.y[j]
-    return _hermite(w, hy, y0, y1, table.dy[row, j], table.dy[row, j + 1])
+    return _hermite_s(w, hy, y0, y1, table.dy[row, j], table.dy[row, j + 1])
 
 
-def interp2d(table: Table2D, qx, qy):
-    """Evaluate a 2-D table at (qx, qy), broadcasting the two."""
-    qx, qy = np.broadcast_arrays(np.asarray(qx, dtype=np.float64), np.asarray(qy, dtype=np.float64))
-    x, y = table.x, table.y
+@kernel
+def interp2d_s(table: Table2D, qx: float, qy: float) -> float:
+    """Evaluate a 2-D table at one point; the kernel of :func:`interp2d`.
+
+    Parameters
+    ----------
+    table : Table2D
+        Linear (bilinear), PCHIP (axis by axis) or cubic (bicubic patches) table.
+    qx, qy : float
+        Query. Clamped to the axes, except for a cubic table built with
+        ``extrapolate=True``, whose end patches continue. [units of ``table.x``, ``table.y``]
+
+    Returns
+    -------
+    float
+        Interpolated value. [unit of ``table.values``]
+    """
+    x = table.x
+    y = table.y
+    nx = x.shape[0]
+    ny = y.shape[0]
     if table.method == 2:
         if not table.extrapolate:
-            qx = np.clip(qx, x[0], x[-1])
-            qy = np.clip(qy, y[0], y[-1])
-        i = _cell(x, qx)
-        j = _cell(y, qy)
+            qx = _clip_s(qx, x[0], x[nx - 1])
+            qy = _clip_s(qy, y[0], y[ny - 1])
+        i = _cell_s(x, qx)
+        j = _cell_s(y, qy)
         u = qx - x[i]
         v = qy - y[j]
         c = table.coef
-        out = np.zeros(qx.shape)
+        out = 0.0
         for a in range(4):
-            inner = np.zeros(qx.shape)
+            inner = 0.0
             for b in range(4):
                 inner = inner * v + c[a, i, b, j]
             out = out * u + inner
         return out
-    qx = np.clip(qx, x[0], x[-1])
-    qy = np.clip(qy, y[0], y[-1])
-    i = _cell(x, qx)
-    j = _cell(y, qy)
+    qx = _clip_s(qx, x[0], x[nx - 1])
+    qy = _clip_s(qy, y[0], y[ny - 1])
+    i = _cell_s(x, qx)
+    j = _cell_s(y, qy)
     w = (qy - y[j]) / (y[j + 1] - y[j])
-    f1 = _row_values(table, i, j, qy, w)
-    f2 = _row_values(table, i + 1, j, qy, w)
+    f1 = _row_value_s(table, i, j, w)
+    f2 = _row_value_s(table, i + 1, j, w)
     hx = x[i + 1] - x[i]
     t = (qx - x[i]) / hx
     if table.method == 0:
         return f1 * (1.0 - t) + f2 * t
-    n = x.shape[0]
-    if n == 2:
+    if nx == 2:
         slope = (f2 - f1) / hx
-        return _hermite(t, hx, f1, f2, slope, slope)
+        return _hermite_s(t, hx, f1, f2, slope, slope)
     # PCHIP along x through the column values at rows i-1 .. i+2 (clipped).
-    im1 = np.maximum(i - 1, 0)
-    ip2 = np.minimum(i + 2, n - 1)
-    f0 = _row_values(table, im1, j, qy, w)
-    f3 = _row_values(table, ip2, j, qy, w)
-    h_prev = np.where(i > 0, x[i] - x[im1], 1.0)
-    h_next = np.where(i + 2 < n, x[ip2] - x[i + 1], 1.0)
+    im1 = i - 1 if i > 0 else 0
+    ip2 = i + 2 if i + 2 < nx else nx - 1
+    f0 = _row_value_s(table, im1, j, w)
+    f3 = _row_value_s(table, ip2, j, w)
+    h_prev = x[i] - x[im1] if i > 0 else 1.0
+    h_next = x[ip2] - x[i + 1] if i + 2 < nx else 1.0
     m_prev = (f1 - f0) / h_prev
     m_mid = (f2 - f1) / hx
     m_next = (f3 - f2) / h_next
-    d1 = np.where(i == 0, _edge_slope(hx, h_next, m_mid, m_next), _interior_slope(h_prev, hx, m_prev, m_mid))
-    d2 = np.where(i + 2 >= n, _edge_slope(hx, h_prev, m_mid, m_prev), _interior_slope(hx, h_next, m_mid, m_next))
-    return _hermite(t, hx, f1, f2, d1, d2)
+    if i == 0:
+        d1 = _edge_slope_s(hx, h_next, m_mid, m_next)
+    else:
+        d1 = _interior_slope_s(h_prev, hx, m_prev, m_mid)
+    if i + 2 >= nx:
+        d2 = _edge_slope_s(hx, h_prev, m_mid, m_prev)
+    else:
+        d2 = _interior_slope_s(hx, h_next, m_mid, m_next)
+    return _hermite_s(t, hx, f1, f2, d1, d2)
+
+
+# --------------------------------------------------------------------------------------
+# Evaluation: arrays (compiled loops over the kernels)
+
+@jit
+def _interp1d_loop(table: Table1D, q: np.ndarray, out: np.ndarray) -> None:
+    for k in range(q.shape[0]):
+        out[k] = interp1d_s(table, q[k])
+
+
+@jit
+def _interp2d_loop(table: Table2D, qx: np.ndarray, qy: np.ndarray, out: np.ndarray) -> None:
+    for k in range(qx.shape[0]):
+        out[k] = interp2d_s(table, qx[k], qy[k])
+
+
+def interp1d(table: Table1D, q):
+    """Evaluate a 1-D table at ``q`` (any shape; clamped to the nodes): :func:`interp1d_s`
+    at every point."""
+    q = np.asarray(q, dtype=np.float64)
+    flat = np.ascontiguousarray(q).ravel()
+    out = np.empty(flat.shape[0])
+    _interp1d_loop(table, flat, out)
+    return out.reshape(q.shape)
+
+
+def interp2d(table: Table2D, qx, qy):
+    """Evaluate a 2-D table at (qx, qy), broadcasting the two: :func:`interp2d_s` at every
+    point."""
+    qx, qy = np.broadcast_arrays(np.asarray(qx, dtype=np.float64), np.asarray(qy, dtype=np.float64))
+    fx = np.ascontiguousarray(qx).ravel()
+    fy = np.ascontiguousarray(qy).ravel()
+    out = np.empty(fx.shape[0])
+    _interp2d_loop(table, fx, fy, out)
+    return out.reshape(qx.shape)

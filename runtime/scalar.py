@@ -1,38 +1,32 @@
-"""Scalar vehicle physics for the flight integrator: one state at a time, compilable.
+"""Scalar vehicle physics for the flight integrator: one state at a time, compiled.
 
-The reference implementations (:mod:`.atmosphere`, :mod:`.interpolation`,
-:mod:`.vehicle`, :mod:`.earth`, :mod:`.eom`) are vectorised numpy code. Called on a
-single state they spend almost all their time allocating 1-element arrays (about 90 µs
-per right-hand side, even under numba). This module repeats the same arithmetic on
-Python floats, in the same order, so that
+The vectorised numpy functions of :mod:`.atmosphere`, :mod:`.vehicle`, :mod:`.earth`
+and :mod:`.eom` are the pipeline's. Called on a single state they spend almost all
+their time allocating 1-element arrays (about 90 µs per right-hand side, even under
+numba), so this module holds the flight's own scalar form of the same arithmetic, in
+the same order: compiled with numba (:mod:`.jit`: ``cache=True``, numpy's
+floating-point error model, no reference counting), an integrator calls these at every
+RK4 stage for well under 1 µs per right-hand side; with ``ECLIMB_NO_JIT`` set they are
+plain Python functions, the checking path. The tests hold the two forms together to
+1e-12 relative. Table interpolation has one implementation only: the kernels
+:func:`~.interpolation.interp1d_s` and :func:`~.interpolation.interp2d_s`, which the
+array functions of :mod:`.interpolation` loop over.
 
-* under numba (compiled like :data:`jit` = ``numba.njit(cache=True)``, plus numpy's
-  floating-point error model and no reference counting, see below) an integrator
-  compiled with numba can call these functions at every RK4 stage for well under 1 µs
-  per right-hand side, and
-* without numba, or with ``ECLIMB_NO_JIT`` set (to anything non-empty other than
-  ``"0"``), they are plain Python functions: the checking path.
-
-The results agree with the reference to round-off (the tests hold them to 1e-12
-relative); they do not validate their inputs (V must be positive, the Earth radius
-positive; use the reference API for checked calls).
-
-Every function takes the kernels' NamedTuples (:class:`~.vehicle.VehicleModel`,
-:class:`~.interpolation.Table1D`, :class:`~.interpolation.Table2D`,
-:class:`~.atmosphere.AtmosphereTable`) and floats, positionally, and returns floats or
-tuples of floats.
+These functions do not validate their inputs (V must be positive, the Earth radius
+positive; use the array API for checked calls). Every function takes the kernels'
+NamedTuples (:class:`~.vehicle.VehicleModel`, :class:`~.interpolation.Table1D`,
+:class:`~.interpolation.Table2D`, :class:`~.atmosphere.AtmosphereTable`) and floats,
+positionally, and returns floats or tuples of floats.
 """
 
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
 from .atmosphere import AtmosphereTable
 from .constants import G_STANDARD
-from .interpolation import Table1D, Table2D
 from .vehicle import (
     AERO_TABLE,
     AIRBREATHER_THRUST_TABLE,
@@ -58,51 +52,12 @@ __all__ = [
     "rhs_forces_s",
     "alpha_for_load_factor_s",
     "normal_terms_s",
+    "lowest_alpha_root_s",
 ]
 
 
-def _jit_wanted() -> bool:
-    flag = os.environ.get("ECLIMB_NO_JIT", "")
-    return flag == "" or flag == "0"
-
-
-try:  # numba is optional: without it everything below is plain Python
-    if not _jit_wanted():
-        raise ImportError("ECLIMB_NO_JIT is set")
-    import numba as _numba
-except ImportError:
-    _numba = None
-
-#: True when the functions of this module are numba-compiled.
-JIT_ENABLED: bool = _numba is not None
-
-if _numba is not None:
-    #: ``numba.njit(cache=True, nogil=True, error_model="numpy")``, or the identity when
-    #: numba is absent or disabled: for callers of this module's functions that want the
-    #: same switch (nogil: compiled flights run in threads side by side).
-    jit = _numba.njit(cache=True, nogil=True, error_model="numpy")
-    # The functions of this module are compiled with two more options:
-    # * error_model="numpy": x/0 gives inf or NaN as in the numpy reference, instead of
-    #   raising (and the division checks go away);
-    # * no reference counting (numba's ``_nrt=False``, where this numba has it). These
-    #   functions never allocate nor keep an array; with reference counting on, every
-    #   call that receives a VehicleModel increments and decrements the counts of its
-    #   ~36 arrays atomically, which made a right-hand side cost ~2.5 µs instead of ~0.3.
-    _KERNEL_OPTIONS = {"cache": True, "error_model": "numpy"}
-    try:
-        from numba.core.cpu import CPUTargetOptions as _TargetOptions
-
-        if hasattr(_TargetOptions, "_nrt"):
-            _KERNEL_OPTIONS["_nrt"] = False
-    except ImportError:  # pragma: no cover - numba's layout changed; keep reference counting
-        pass
-    _kernel = _numba.njit(**_KERNEL_OPTIONS)
-else:
-    def jit(func):
-        """Identity decorator: numba is absent or disabled by ``ECLIMB_NO_JIT``."""
-        return func
-
-    _kernel = jit
+from .jit import JIT_ENABLED, jit, kernel as _kernel  # noqa: F401 (re-exported)
+from .interpolation import _clip_s, interp1d_s, interp2d_s  # noqa: F401 (interp*_s re-exported)
 
 #: Largest spacing of the coarse scan over [α_min, α_max] in
 #: :func:`alpha_for_load_factor_s` (the default of ``pipeline.energy_state.solve_alpha``). [rad]
@@ -165,185 +120,6 @@ def atmosphere_s(table: AtmosphereTable, h: float) -> tuple:
     lp = lp + extra * (table.log_pressure[n - 1] - table.log_pressure[n - 2])
     lr = lr + extra * (table.log_density[n - 1] - table.log_density[n - 2])
     return t, math.exp(lp), math.exp(lr), a
-
-
-# --------------------------------------------------------------------------------------
-# Interpolation
-
-@_kernel
-def _cell_s(x: np.ndarray, q: float) -> int:
-    """Index i of the cell [x[i], x[i+1]] holding q, clipped to [0, len(x) − 2].
-
-    Same as ``clip(searchsorted(x, q, side="right") - 1, 0, len(x) - 2)``.
-    """
-    lo = 0
-    hi = x.shape[0] - 1
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if x[mid] <= q:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-@_kernel
-def _clip_s(q: float, lo: float, hi: float) -> float:
-    if q < lo:
-        return lo
-    if q > hi:
-        return hi
-    return q
-
-
-@_kernel
-def _hermite_s(t: float, h: float, y0: float, y1: float, d0: float, d1: float) -> float:
-    t2 = t * t
-    t3 = t2 * t
-    return ((2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + t) * h * d0
-            + (-2.0 * t3 + 3.0 * t2) * y1 + (t3 - t2) * h * d1)
-
-
-@_kernel
-def _sign_s(x: float) -> float:
-    if x > 0.0:
-        return 1.0
-    if x < 0.0:
-        return -1.0
-    if x == 0.0:
-        return 0.0
-    return x  # NaN, as np.sign
-
-
-@_kernel
-def _edge_slope_s(h0: float, h1: float, m0: float, m1: float) -> float:
-    """Three-point shape-preserving end slope (``interpolation._edge_slope``)."""
-    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
-    if _sign_s(d) != _sign_s(m0):
-        d = 0.0
-    if _sign_s(m0) != _sign_s(m1) and abs(d) > 3.0 * abs(m0):
-        d = 3.0 * m0
-    return d
-
-
-@_kernel
-def _interior_slope_s(h_prev: float, h_next: float, m_prev: float, m_next: float) -> float:
-    """Weighted harmonic mean of two secants, 0 at an extremum (``interpolation._interior_slope``)."""
-    if _sign_s(m_prev) != _sign_s(m_next) or m_prev == 0.0 or m_next == 0.0:
-        return 0.0
-    w1 = 2.0 * h_next + h_prev
-    w2 = h_next + 2.0 * h_prev
-    return (w1 + w2) / (w1 / m_prev + w2 / m_next)
-
-
-@_kernel
-def interp1d_s(table: Table1D, q: float) -> float:
-    """Evaluate a 1-D table at one point; scalar form of :func:`.interpolation.interp1d`.
-
-    Parameters
-    ----------
-    table : Table1D
-        Linear (method 0) or PCHIP (method 1) table.
-    q : float
-        Query, clamped to the nodes. [unit of ``table.x``]
-
-    Returns
-    -------
-    float
-        Interpolated value. [unit of ``table.y``]
-    """
-    x = table.x
-    q = _clip_s(q, x[0], x[x.shape[0] - 1])
-    i = _cell_s(x, q)
-    x0 = x[i]
-    h = x[i + 1] - x0
-    if table.method == 0:
-        w = (q - x0) / h
-        return table.y[i] * (1.0 - w) + table.y[i + 1] * w
-    return _hermite_s((q - x0) / h, h, table.y[i], table.y[i + 1], table.d[i], table.d[i + 1])
-
-
-@_kernel
-def _row_value_s(table: Table2D, row: int, j: int, w: float) -> float:
-    """Value along y of row ``row`` at cell j, fraction w (``interpolation._row_values``)."""
-    y0 = table.values[row, j]
-    y1 = table.values[row, j + 1]
-    if table.method == 0:
-        return y0 * (1.0 - w) + y1 * w
-    hy = table.y[j + 1] - table.y[j]
-    return _hermite_s(w, hy, y0, y1, table.dy[row, j], table.dy[row, j + 1])
-
-
-@_kernel
-def interp2d_s(table: Table2D, qx: float, qy: float) -> float:
-    """Evaluate a 2-D table at one point; scalar form of :func:`.interpolation.interp2d`.
-
-    Parameters
-    ----------
-    table : Table2D
-        Linear (bilinear), PCHIP (axis by axis) or cubic (bicubic patches) table.
-    qx, qy : float
-        Query. Clamped to the axes, except for a cubic table built with
-        ``extrapolate=True``, whose end patches continue. [units of ``table.x``, ``table.y``]
-
-    Returns
-    -------
-    float
-        Interpolated value. [unit of ``table.values``]
-    """
-    x = table.x
-    y = table.y
-    nx = x.shape[0]
-    ny = y.shape[0]
-    if table.method == 2:
-        if not table.extrapolate:
-            qx = _clip_s(qx, x[0], x[nx - 1])
-            qy = _clip_s(qy, y[0], y[ny - 1])
-        i = _cell_s(x, qx)
-        j = _cell_s(y, qy)
-        u = qx - x[i]
-        v = qy - y[j]
-        c = table.coef
-        out = 0.0
-        for a in range(4):
-            inner = 0.0
-            for b in range(4):
-                inner = inner * v + c[a, i, b, j]
-            out = out * u + inner
-        return out
-    qx = _clip_s(qx, x[0], x[nx - 1])
-    qy = _clip_s(qy, y[0], y[ny - 1])
-    i = _cell_s(x, qx)
-    j = _cell_s(y, qy)
-    w = (qy - y[j]) / (y[j + 1] - y[j])
-    f1 = _row_value_s(table, i, j, w)
-    f2 = _row_value_s(table, i + 1, j, w)
-    hx = x[i + 1] - x[i]
-    t = (qx - x[i]) / hx
-    if table.method == 0:
-        return f1 * (1.0 - t) + f2 * t
-    if nx == 2:
-        slope = (f2 - f1) / hx
-        return _hermite_s(t, hx, f1, f2, slope, slope)
-    # PCHIP along x through the column values at rows i-1 .. i+2 (clipped).
-    im1 = i - 1 if i > 0 else 0
-    ip2 = i + 2 if i + 2 < nx else nx - 1
-    f0 = _row_value_s(table, im1, j, w)
-    f3 = _row_value_s(table, ip2, j, w)
-    h_prev = x[i] - x[im1] if i > 0 else 1.0
-    h_next = x[ip2] - x[i + 1] if i + 2 < nx else 1.0
-    m_prev = (f1 - f0) / h_prev
-    m_mid = (f2 - f1) / hx
-    m_next = (f3 - f2) / h_next
-    if i == 0:
-        d1 = _edge_slope_s(hx, h_next, m_mid, m_next)
-    else:
-        d1 = _interior_slope_s(h_prev, hx, m_prev, m_mid)
-    if i + 2 >= nx:
-        d2 = _edge_slope_s(hx, h_prev, m_mid, m_prev)
-    else:
-        d2 = _interior_slope_s(hx, h_next, m_mid, m_next)
-    return _hermite_s(t, hx, f1, f2, d1, d2)
 
 
 # --------------------------------------------------------------------------------------
@@ -697,11 +473,13 @@ def normal_terms_s(model: VehicleModel, atm_table: AtmosphereTable, h: float, V:
 
 @_kernel
 def _illinois_s(model: VehicleModel, mach: float, q_s: float, t_a0: float, t_a1: float, t_r: float, need: float,
-                a: float, b: float, fa: float, fb: float, sense: float) -> float:
-    """Root of ``sense × residual`` in [a, b] where it goes from < 0 (at a) to ≥ 0 (at b)."""
+                a: float, b: float, fa: float, fb: float, sense: float, iterations: int, tol: float) -> float:
+    """Root of ``sense × residual`` in [a, b] where it goes from < 0 (at a) to ≥ 0 (at b):
+    Illinois (modified regula falsi) iterations, at most ``iterations``, until the bracket
+    is narrower than ``tol`` [rad]."""
     root = 0.5 * (a + b)
     side = 0
-    for _ in range(_ALPHA_ITERATIONS):
+    for _ in range(iterations):
         c = (a * fb - b * fa) / (fb - fa)
         if not (math.isfinite(c) and c > a and c < b):
             c = 0.5 * (a + b)
@@ -719,7 +497,7 @@ def _illinois_s(model: VehicleModel, mach: float, q_s: float, t_a0: float, t_a1:
             b = c
             fb = fc
             side = -1
-        if fc == 0.0 or b - a < ALPHA_TOLERANCE:
+        if fc == 0.0 or b - a < tol:
             break
     return root
 
@@ -791,7 +569,8 @@ def alpha_for_load_factor_s(model: VehicleModel, atm_table: AtmosphereTable, h: 
         a = a1 if k == points - 1 else k * step + a0  # as np.linspace
         f = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, a)
         if prev_f < 0.0 and f >= 0.0:
-            return _illinois_s(model, mach, q_s, t_a0, t_a1, t_r, need, prev_a, a, prev_f, f, 1.0), True
+            return _illinois_s(model, mach, q_s, t_a0, t_a1, t_r, need, prev_a, a, prev_f, f, 1.0, _ALPHA_ITERATIONS,
+                               ALPHA_TOLERANCE), True
         if not down and prev_f > 0.0 and f <= 0.0:
             down = True
             d_lo = prev_a
@@ -802,7 +581,50 @@ def alpha_for_load_factor_s(model: VehicleModel, atm_table: AtmosphereTable, h: 
         prev_f = f
         f_last = f
     if down:
-        return _illinois_s(model, mach, q_s, t_a0, t_a1, t_r, need, d_lo, d_hi, -fd_lo, -fd_hi, -1.0), True
+        return _illinois_s(model, mach, q_s, t_a0, t_a1, t_r, need, d_lo, d_hi, -fd_lo, -fd_hi, -1.0,
+                           _ALPHA_ITERATIONS, ALPHA_TOLERANCE), True
     if abs(f_last) < abs(f_first) or (abs(f_last) == abs(f_first) and f_last < 0.0):
         return a1, False
     return a0, False
+
+
+@_kernel
+def lowest_alpha_root_s(model: VehicleModel, mach: float, q_s: float, t_a0: float, t_a1: float, t_r: float,
+                        need: float, scan_step: float, iterations: int, tol: float) -> float:
+    """The lowest α in [α_min, α_max] at which L + T_γ reaches ``need`` from below, or NaN.
+
+    The normal-force balance of the energy-state solve (Eq. 7, or a commanded load
+    factor): a scan at spacing at most ``scan_step`` [rad] (at least 3 points, as
+    ``np.linspace``) brackets the first crossing from below, which :func:`_illinois_s`
+    refines (``iterations``, ``tol`` [rad]). Unlike :func:`alpha_for_load_factor_s` there
+    is no fallback: no crossing from below is no solution (NaN).
+
+    Parameters
+    ----------
+    model : VehicleModel
+    mach, q_s : float
+        Mach number [1] and dynamic pressure times the reference area [N].
+    t_a0, t_a1, t_r : float
+        Air-breather thrust at α_min and at α_max, rocket thrust, at their throttles. [N]
+    need : float
+        The normal force to reach. [N]
+    """
+    a0 = model.alpha_min
+    a1 = model.alpha_max
+    points = int(math.ceil((a1 - a0) / scan_step)) + 1
+    if points < 3:
+        points = 3
+    step = (a1 - a0) / (points - 1)
+    prev_a = a0
+    prev_f = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, a0)
+    if prev_f == 0.0:
+        return a0
+    for k in range(1, points):
+        a = a1 if k == points - 1 else k * step + a0
+        f = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, a)
+        if prev_f < 0.0 and f >= 0.0:
+            return _illinois_s(model, mach, q_s, t_a0, t_a1, t_r, need, prev_a, a, prev_f, f, 1.0, iterations, tol)
+        prev_a = a
+        prev_f = f
+    return math.nan
+

@@ -25,7 +25,6 @@ from eclimb.runtime.atmosphere import atmosphere_state
 from eclimb.runtime.constants import EARTH_RADIUS, EARTH_ROTATION_RATE, G_STANDARD
 from eclimb.runtime.earth import energy_height, gravity
 from eclimb.runtime.eom import Forces, eom_rhs, forces
-from eclimb.runtime.interpolation import Table1D, Table2D, interp1d, interp2d, table1d, table2d
 from eclimb.runtime.vehicle import (
     NONE,
     aerodynamic_coefficients,
@@ -157,61 +156,6 @@ def test_atmosphere():
     got = np.array([S.atmosphere_s(table, x) for x in h]).T
     for k, name in enumerate(ref._fields):
         _close(got[k], getattr(ref, name), name)
-
-
-def _all_tables():
-    """Every table of every model, plus synthetic ones for the other methods."""
-    t1, t2 = {}, {}
-    for variant in ("ssto", "f4", "f4_1969"):
-        model = _model(variant)
-        for field in model._fields:
-            val = getattr(model, field)
-            if isinstance(val, Table1D):
-                t1[f"{variant}.{field}"] = val
-            elif isinstance(val, Table2D):
-                t2[f"{variant}.{field}"] = val
-    rng = np.random.default_rng(2)
-    x = np.sort(rng.uniform(0.0, 5.0, 7))
-    y = np.sort(rng.uniform(-1.0, 2.0, 6))
-    vals = np.sin(x[:, None] * 1.3) * np.cos(2.0 * y[None, :]) + 0.2 * x[:, None]
-    vals[3, 2] = vals[3, 3]  # a flat secant: zero PCHIP slopes
-    for method in ("linear", "pchip"):
-        t1[f"synthetic1d.{method}"] = table1d(x, vals[:, 1], method)
-        t1[f"synthetic1d.{method}.2nodes"] = table1d(x[:2], vals[:2, 1], method)
-        t1[f"synthetic1d.{method}.3nodes"] = table1d(x[:3], vals[:3, 1], method)
-        t2[f"synthetic2d.{method}"] = table2d(x, y, vals, method)
-        t2[f"synthetic2d.{method}.2x3"] = table2d(x[:2], y[:3], vals[:2, :3], method)
-        t2[f"synthetic2d.{method}.3x2"] = table2d(x[:3], y[:2], vals[:3, :2], method)
-    t2["synthetic2d.cubic"] = table2d(x, y, vals, "cubic")
-    t2["synthetic2d.cubic.extrapolate"] = table2d(x, y, vals, "cubic", extrapolate=True)
-    return t1, t2
-
-
-def _queries(axis, rng, n):
-    lo, hi = float(axis[0]), float(axis[-1])
-    span = hi - lo
-    mids = 0.5 * (axis[1:] + axis[:-1])
-    return np.concatenate([rng.uniform(lo - 0.3 * span, hi + 0.3 * span, n), axis, mids,
-                           [lo - 10 * span, hi + 10 * span, np.nextafter(hi, np.inf), np.nextafter(lo, -np.inf)]])
-
-
-def test_interp1d():
-    rng = np.random.default_rng(3)
-    t1, _ = _all_tables()
-    for name, table in t1.items():
-        q = _queries(table.x, rng, 150)
-        got = np.array([S.interp1d_s(table, v) for v in q])
-        _close(got, interp1d(table, q), name)
-
-
-def test_interp2d():
-    rng = np.random.default_rng(4)
-    _, t2 = _all_tables()
-    for name, table in t2.items():
-        qx, qy = np.meshgrid(_queries(table.x, rng, 40), _queries(table.y, rng, 40))  # nodes, cells, beyond
-        qx, qy = qx.ravel(), qy.ravel()
-        got = np.array([S.interp2d_s(table, a, b) for a, b in zip(qx, qy)])
-        _close(got, interp2d(table, qx, qy), name)
 
 
 def test_gravity():

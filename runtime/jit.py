@@ -1,0 +1,56 @@
+"""The switch between compiled and plain-Python kernels.
+
+The physics kernels (scalar functions of floats and the project's NamedTuples of
+arrays) are compiled with numba, a required dependency. With ``ECLIMB_NO_JIT`` set (to
+anything non-empty other than ``"0"``) they are plain Python functions instead: the
+checking path, the same code run by the interpreter (slow: a table build takes hours).
+"""
+
+from __future__ import annotations
+
+import os
+
+__all__ = ["JIT_ENABLED", "jit", "kernel"]
+
+
+def _jit_wanted() -> bool:
+    flag = os.environ.get("ECLIMB_NO_JIT", "")
+    return flag == "" or flag == "0"
+
+
+if _jit_wanted():
+    import numba as _numba  # a required dependency (pyproject.toml)
+else:
+    _numba = None
+
+#: True when the kernels are numba-compiled.
+JIT_ENABLED: bool = _numba is not None
+
+if _numba is not None:
+    #: ``numba.njit(cache=True, nogil=True, error_model="numpy")``, or the identity with
+    #: ``ECLIMB_NO_JIT``: for loops and integrators over the kernels (nogil: compiled
+    #: flights and builds run in threads side by side).
+    jit = _numba.njit(cache=True, nogil=True, error_model="numpy")
+    #: The decorator of the kernels, compiled with two more options:
+    # * error_model="numpy": x/0 gives inf or NaN as in the numpy reference, instead of
+    #   raising (and the division checks go away);
+    # * no reference counting (numba's ``_nrt=False``, where this numba has it). These
+    #   functions never allocate nor keep an array; with reference counting on, every
+    #   call that receives a VehicleModel increments and decrements the counts of its
+    #   ~36 arrays atomically, which made a right-hand side cost ~2.5 µs instead of ~0.3.
+    _KERNEL_OPTIONS = {"cache": True, "error_model": "numpy"}
+    try:
+        from numba.core.cpu import CPUTargetOptions as _TargetOptions
+
+        if hasattr(_TargetOptions, "_nrt"):
+            _KERNEL_OPTIONS["_nrt"] = False
+    except ImportError:  # pragma: no cover - numba's layout changed; keep reference counting
+        pass
+    kernel = _numba.njit(**_KERNEL_OPTIONS)
+else:
+    def jit(func):
+        """Identity decorator: compilation is disabled by ``ECLIMB_NO_JIT``."""
+        return func
+
+    kernel = jit
+
