@@ -46,7 +46,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 from .constants import EARTH_RADIUS, G_STANDARD
 from .earth import coriolis_omega_gamma, energy_height
-from .vehicle_file import show_value
+from .vehicle_file import read_input_file, show_value, toml_text
 
 __all__ = [
     "MissionError",
@@ -540,6 +540,54 @@ def _validate(m: Mission) -> None:
         path, value = {"point": ("end", given), "energy": ("end.energy_m", e.energy_m),
                        "orbit": ("end.orbit_altitude_m", e.orbit_altitude_m)}[kind]
         _fail(src, path, value, f"end energy {E_end:.7g} m is not above the start energy {E_start:.7g} m")
+    _check_limits_against_ends(m, s, e)
+
+
+#: A start or end Mach number this close above ``limits.max_mach`` is taken as on it (the
+#: tabulated speed of sound is within 4e-4 of the standard's). [1]
+_MACH_RTOL = 1e-6
+
+
+def _speed_of_sound(h: float) -> float:
+    from .atmosphere import Atmosphere  # tabulated on demand, once per process
+
+    return float(Atmosphere.us76()(h).speed_of_sound)
+
+
+def _check_limits_against_ends(m: Mission, s: Start, e: End) -> None:
+    """Refuse path limits that the start or the end already breaks (a flight cannot keep them).
+
+    ``s`` and ``e`` are the start and end as given, for the values in the messages; ``m``
+    holds them validated.
+    """
+    src, lim, start, end = m.source, m.limits, m.start, m.end
+    if lim.min_altitude_m is not None:
+        floor = f"limits.min_altitude_m={show_value(m.limits.min_altitude_m)}"
+        if start.altitude_m < lim.min_altitude_m:
+            _fail(src, "start.altitude_m", s.altitude_m,
+                  f"expected a start at or above {floor} m: the flight would start below its own altitude limit")
+        for key in ("altitude_m", "orbit_altitude_m"):
+            h = getattr(end, key)
+            if h is not None and h < lim.min_altitude_m:
+                _fail(src, f"end.{key}", getattr(e, key),
+                      f"expected an end at or above {floor} m: the flight would have to end below its own altitude limit")
+    if lim.max_mach is not None:
+        mach0 = start.speed_m_s / _speed_of_sound(start.altitude_m)
+        if mach0 > lim.max_mach * (1.0 + _MACH_RTOL):
+            _fail(src, "limits.max_mach", lim.max_mach,
+                  f"expected a Mach limit at or above the start's Mach {mach0:.6g} (start.speed_m_s="
+                  f"{show_value(s.speed_m_s)} at start.altitude_m={show_value(s.altitude_m)}, US76): the flight would "
+                  "start above its own Mach limit")
+        if end.kind == "point":
+            if end.mach is not None:
+                mach1, given = end.mach, f"end.mach={show_value(e.mach)}"
+            else:
+                mach1 = end.speed_m_s / _speed_of_sound(end.altitude_m)
+                given = (f"end.speed_m_s={show_value(e.speed_m_s)} at end.altitude_m={show_value(e.altitude_m)}, US76")
+            if mach1 > lim.max_mach * (1.0 + _MACH_RTOL):
+                _fail(src, "limits.max_mach", lim.max_mach,
+                      f"expected a Mach limit at or above the end's Mach {mach1:.6g} ({given}): the flight would have to "
+                      f"end above its own Mach limit")
 
 
 # --------------------------------------------------------------------------------------
@@ -562,21 +610,14 @@ def load_mission(path: str | os.PathLike) -> Mission:
     Raises
     ------
     MissionError
-        If the file is missing, unreadable, not TOML, or not a valid mission; the
-        message names the file.
+        If the file is missing, not a regular file (a directory, FIFO or device), over
+        1 MiB, unreadable, not TOML, or not a valid mission; the message names the file.
+        A UTF-8 byte-order mark at the start is allowed (and dropped).
     """
     source = os.fspath(path) if isinstance(path, os.PathLike) else str(path)
+    raw = read_input_file(path, "mission file", MissionError, source=source)
     try:
-        with open(path, "rb") as fh:
-            raw = fh.read()
-    except FileNotFoundError:
-        raise MissionError(f"{source}: no such mission file") from None
-    except IsADirectoryError:
-        raise MissionError(f"{source}: is a directory, not a mission file") from None
-    except OSError as exc:
-        raise MissionError(f"{source}: cannot read the mission file ({exc.strerror or exc})") from None
-    try:
-        text = raw.decode("utf-8")
+        text = toml_text(raw)
     except UnicodeDecodeError as exc:
         raise MissionError(f"{source}: not a TOML file (not UTF-8 text: {exc.reason} at byte {exc.start})") from None
     try:

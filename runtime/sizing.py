@@ -50,7 +50,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 from .vehicle import SIZING_SUFFIX, VehicleModel, names_a_file
-from .vehicle_file import VehicleFileError, _Section, show_value
+from .vehicle_file import VehicleFileError, _Section, read_input_file, show_value, toml_text
 
 __all__ = ["CLOSURE_STATUS", "Sizing", "SizingError", "close_vehicle", "load_sizing", "scaled_model"]
 
@@ -123,8 +123,9 @@ def _parse(data: dict, file: str) -> Sizing:
     sec = _Section(file, data, "")
     if sec.raw("format") != FORMAT:
         sec.fail("format", data.get("format"), repr(FORMAT))
-    if sec.raw("format_version") != FORMAT_VERSION:
-        sec.fail("format_version", data.get("format_version"), str(FORMAT_VERSION))
+    version = sec.raw("format_version")
+    if type(version) is not int or version != FORMAT_VERSION:  # not True (== 1 in Python), nor 1.0
+        sec.fail("format_version", version, f"{FORMAT_VERSION} (the only version this eclimb reads)")
     vehicle = sec.text("vehicle")
     sec.text("title", required=False)
     em = sec.section("empty_mass")
@@ -169,10 +170,9 @@ def load_sizing(name_or_path: str | Path) -> Sizing:
             raise SizingError(f"vehicle {text!r} has no shipped sizing file (shipped: {', '.join(shipped)}); "
                               f"pass a sizing file's path")
         path = Path(str(folder.joinpath(text + SIZING_SUFFIX)))
+    raw = read_input_file(path, "sizing file", SizingError)
     try:
-        data = tomllib.loads(path.read_bytes().decode("utf-8"))
-    except OSError as exc:
-        raise SizingError(f"{path}: cannot read sizing file ({exc.strerror})") from None
+        data = tomllib.loads(toml_text(raw))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise SizingError(f"{path}: not a valid TOML sizing file ({str(exc).splitlines()[0]})") from None
     try:

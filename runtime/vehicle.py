@@ -491,7 +491,7 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
     text = str(name_or_path)
     path = Path(text)
     if names_a_file(name_or_path):
-        if not path.is_file():
+        if not path.exists():  # a directory, FIFO or device is refused by read_vehicle_file, saying which
             raise VehicleFileError(f"{text}: no such vehicle file")
     else:
         names = shipped_vehicles()

@@ -14,6 +14,8 @@ import copy
 import dataclasses
 import math
 import os
+import subprocess
+import sys
 import tomllib
 from importlib import resources
 
@@ -389,6 +391,23 @@ BAD = [
     ("f4", setv("end", {"altitude_m": 50.0, "speed_m_s": 100.0}), "end",
      "end energy 559.8581 m is not above the start energy 1042.534 m"),
     ("ssto", setv("start.speed_m_s", 9000.0), "end.orbit_altitude_m", "is not above the start energy"),
+    # path limits the start or the end already break (issue 17): both keys and values named
+    ("f4", setv("end.altitude_m", 50.0), "end.altitude_m",
+     "expected an end at or above limits.min_altitude_m=100.0 m: the flight would have to end below its own altitude limit"),
+    ("f4", setv("limits.min_altitude_m", 25000.0), "start.altitude_m",
+     "expected a start at or above limits.min_altitude_m=25000.0 m: the flight would start below its own altitude limit"),
+    ("f4", setv("limits.min_altitude_m", 100.5), "start.altitude_m", "at or above limits.min_altitude_m=100.5 m"),
+    ("ssto", setv("limits", {"min_altitude_m": 5.0e5}), "start.altitude_m", "limits.min_altitude_m=500000.0 m"),
+    ("ssto", both(setv("start.altitude_m", 1.2e5), setv("start.speed_m_s", 7000.0), setv("limits", {"min_altitude_m": 1.1e5})),
+     "end.orbit_altitude_m", "expected an end at or above limits.min_altitude_m=110000.0 m"),
+    ("f4", setv("limits.max_mach", 0.3), "limits.max_mach",
+     "expected a Mach limit at or above the start's Mach 0.4 (start.speed_m_s=135.964 at start.altitude_m=100.0, US76): "
+     "the flight would start above its own Mach limit"),
+    ("f4", setv("limits.max_mach", 0.9), "limits.max_mach",
+     "expected a Mach limit at or above the end's Mach 1 (end.mach=1.0): the flight would have to end above its own Mach limit"),
+    ("f4", both(delete("end.mach"), setv("end.speed_m_s", 600.0)), "limits.max_mach",
+     "at or above the end's Mach 2.033"),
+    ("ssto", setv("limits", {"max_mach": 0.2}), "limits.max_mach", "at or above the start's Mach 0.440845 (start.speed_m_s=150.0 at start.altitude_m=10.0, US76)"),
 ]
 
 
@@ -413,3 +432,39 @@ def test_bad_mission(tmp_path, base, mutate, key, fragment):
 
 def test_enough_bad_cases():
     assert len(BAD) >= 25
+
+
+@pytest.mark.parametrize("limits", [Limits(min_altitude_m=100.0, max_mach=1.0), Limits(min_altitude_m=100.0),
+                                    Limits(max_mach=1.0), Limits(min_altitude_m=-1.0e9, max_mach=1.0e9)])
+def test_limits_the_start_and_end_keep_are_accepted(limits):
+    """On the limit is not over it: the f4 starts at 100 m (Mach 0.4000) and ends at 20 km, Mach 1."""
+    m = default_mission("f4")
+    assert m.replace(limits=limits).limits == limits
+
+
+# --------------------------------------------------------------------------------------
+# Input paths that are not regular files, through the command line in a real process
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this platform")
+def test_cli_refuses_fifos_and_devices_at_once(tmp_path):
+    """``--mission`` or ``--sizing`` naming a FIFO used to wait for a writer for ever, and
+    ``/dev/zero`` to be read until memory ran out: one process (a timeout, so that a
+    regression fails instead of hanging) runs the commands, each exits 2 with one line."""
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    runs = [["fly", "f4", "--mission", str(fifo)], ["close", "ssto", "--sizing", str(fifo)],
+            ["vehicle", "show", str(fifo)], ["fly", "f4", "--mission", "/dev/zero"]]
+    script = ("import sys\nfrom eclimb import cli\n"
+              f"for argv in {runs!r}:\n"
+              "    print(cli.main(argv), flush=True)\n"
+              "    print('---', file=sys.stderr, flush=True)\n")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=180, cwd=tmp_path)
+    assert result.stdout.split() == ["2"] * len(runs), result.stderr
+    errors = result.stderr.split("---\n")[:-1]
+    expected = [f"{fifo}: is a FIFO (named pipe), not a regular file; expected a mission file",
+                f"{fifo}: is a FIFO (named pipe), not a regular file; expected a sizing file",
+                f"{fifo}: is a FIFO (named pipe), not a regular file; expected a vehicle file",
+                "/dev/zero: is a character device, not a regular file; expected a mission file"]
+    assert [e.strip() for e in errors] == [f"eclimb: error: {text}: a regular file of at most 1 MiB" for text in expected]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe.toml"]

@@ -251,6 +251,16 @@ SIZING_TEXT = Path(load_sizing("ssto").source).read_text()
     (('vehicle = "ssto"', 'vehicle = "ssto"\ncolour = "red"'), "field 'colour': unknown field"),
     (('[reference_payload]', '[reference_payloads]'), "field 'reference_payload' is missing"),
     (('format_version = 1', 'format_version = = 1'), "not a valid TOML sizing file"),
+    # a boolean is no number (True == 1 in Python), nor is 1.0 the integer version
+    (('format_version = 1', 'format_version = true'),
+     "field 'format_version'; got True, expected 1 (the only version this eclimb reads)"),
+    (('format_version = 1', 'format_version = 1.0'), "field 'format_version'; got 1.0, expected 1"),
+    (('format_version = 1', 'format_version = 2'), "field 'format_version'; got 2, expected 1"),
+    (('fixed = { value = 0.0,', 'fixed = { value = false,'), "field 'empty_mass.fixed.value'; got False, expected a number"),
+    (('structure_fraction = { value = 0.1526,', 'structure_fraction = { value = true,'),
+     "field 'empty_mass.structure_fraction.value'; got True, expected a number"),
+    (('mass = { value = 11340.0,', 'mass = { value = true,'), "field 'reference_payload.mass.value'; got True, expected a number"),
+    (('format_version = 1', 'format_version = 1\nformat_version = 1'), "not a valid TOML sizing file (Cannot overwrite"),
 ])
 def test_bad_sizing_files(tmp_path, edit, fragment):
     old, new = edit
@@ -264,8 +274,16 @@ def test_bad_sizing_files(tmp_path, edit, fragment):
 
 
 def test_a_missing_sizing_file(tmp_path):
-    with pytest.raises(SizingError, match="cannot read sizing file"):
-        load_sizing(tmp_path / "none.sizing.toml")
+    path = tmp_path / "none.sizing.toml"
+    with pytest.raises(SizingError, match=f"^{path}: no such sizing file$"):
+        load_sizing(path)
+
+
+def test_a_sizing_file_with_a_byte_order_mark_loads_as_without(tmp_path):
+    path = tmp_path / "bom.sizing.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + SIZING_TEXT.encode("utf-8"))
+    assert dataclasses.replace(load_sizing(path), source="x") == dataclasses.replace(load_sizing("ssto"), source="x")
+
 
 
 def test_the_sizing_file_is_not_a_vehicle():
@@ -310,7 +328,10 @@ def test_cli_close_that_never_closes_exits_1(tmp_path, capsys):
     (["close", "ssto", "--K", "0:500:3"], "K=250.0"),
     (["close", "f4"], "has no shipped sizing file"),
     (["close", "ssto", "--out", "x.txt"], "expected a .nc or .csv file"),
-    (["close", "ssto", "--sizing", "nowhere.sizing.toml"], "cannot read sizing file"),
+    (["close", "ssto", "--sizing", "nowhere.sizing.toml"], "nowhere.sizing.toml: no such sizing file"),
+    (["close", "ssto", "--sizing", "/dev/zero"], "/dev/zero: is a character device, not a regular file; expected a sizing "
+     "file: a regular file of at most 1 MiB"),
+    (["close", "ssto", "--sizing", "."], ".: is a directory, not a sizing file"),
 ])
 def test_cli_close_errors(argv, fragment, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

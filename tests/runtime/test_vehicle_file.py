@@ -9,19 +9,25 @@ expected, that it is a single line and that it names the file.
 
 from __future__ import annotations
 
+import codecs
 import copy
+import dataclasses
 import json
 import math
+import os
 import re
+import threading
 import tomllib
 from importlib import resources
 from pathlib import Path
 
 import pytest
 
+from eclimb.runtime.mission import MissionError, load_mission
+from eclimb.runtime.sizing import SizingError, load_sizing
 from eclimb.runtime.units import UNITS
 from eclimb.runtime.vehicle import load_vehicle, shipped_vehicles
-from eclimb.runtime.vehicle_file import VehicleFileError
+from eclimb.runtime.vehicle_file import MAX_TOML_BYTES, VehicleFileError
 
 VEHICLES = resources.files("eclimb.runtime.vehicles")
 TEXT = {name: VEHICLES.joinpath(f"{name}.toml").read_text(encoding="utf-8") for name in ("ssto", "f4", "f4_1969")}
@@ -180,6 +186,7 @@ SHAPE_15_8 = ": shape does not match the axes; got .*, expected a table of shape
 BRACKET = ": alpha range does not bracket zero; got .*, expected an angle-of-attack range that brackets zero: alpha_min < 0 < alpha_max"
 LOAD_FACTOR = "; got .*, expected load_factor_min < 1 < load_factor_max"
 EXTRAPOLATE = "; got True, expected false unless interpolation = 'cubic'"
+OUT = ": out of range; "
 
 
 def unit_error(dimension: str, got: str) -> str:
@@ -304,7 +311,7 @@ BAD = [
     pytest.param(raw(TEXT["ssto"][: len(TEXT["ssto"]) // 2]), "not valid TOML \\(.+\\)$", id="truncated-file"),
     pytest.param(arg(lambda tmp_path: tmp_path / "no_such_vehicle.toml"), ": no such vehicle file$", id="nonexistent-path"),
     pytest.param(arg(lambda tmp_path: str(tmp_path / "nowhere" / "ssto")), ": no such vehicle file$", id="nonexistent-path-str"),
-    pytest.param(arg(lambda tmp_path: tmp_path), ": no such vehicle file$", id="directory"),
+    pytest.param(arg(lambda tmp_path: tmp_path), ": is a directory, not a vehicle file$", id="directory"),
     pytest.param(arg(lambda tmp_path: "concorde"),
                  "vehicle 'concorde' is neither a shipped vehicle \\(.*\\bssto\\b.*\\) nor an existing file", id="unknown-shipped-name"),
     # ---- propulsion
@@ -343,6 +350,113 @@ BAD = [
                  id="integer-too-large-for-float"),
     pytest.param(edit("ssto", setv("mass.maximum", {"value": 1e308, "units": "t"})), F("mass.maximum.value", ": overflows; .*finite in SI"),
                  id="finite-value-overflows-in-si"),
+    # ---- physical ranges (issue 17): finite numbers that make no sense
+    pytest.param(edit("f4", setv("propulsion.thrust_vector_factor.value", 1e300)),
+                 F("propulsion.thrust_vector_factor.value", OUT + "got 1e\\+300, expected a factor in \\(0, 1\\]"),
+                 id="thrust-vector-factor-1e300"),
+    pytest.param(edit("ssto", setv("propulsion.thrust_vector_factor.value", 1.25)),
+                 F("propulsion.thrust_vector_factor.value", OUT + "got 1\\.25, expected a factor in \\(0, 1\\]"),
+                 id="thrust-vector-factor-above-one"),
+    pytest.param(edit("f4", setv("limits.alpha_max.value", 1000.0)),
+                 F("limits.alpha_max.value", OUT + "got 1000\\.0, expected an angle of attack in \\[-pi/2, pi/2\\] rad \\(\\[-90, 90\\] deg\\)$"),
+                 id="alpha-max-1000-rad"),
+    pytest.param(edit("f4", setv("limits.alpha_min", {"value": -100.0, "units": "deg"})),
+                 F("limits.alpha_min.value", ": out of range \\(-1\\.74533 rad\\); got -100\\.0, expected an angle of attack in \\[-pi/2, pi/2\\]"),
+                 id="alpha-min-minus-100-deg"),
+    pytest.param(edit("f4", setv("propulsion.airbreather.thrust_offset.value", 1e6)),
+                 F("propulsion.airbreather.thrust_offset.value", OUT + "got 1000000\\.0, expected a thrust offset in \\[-pi/2, pi/2\\] rad"),
+                 id="airbreather-thrust-offset-1e6-rad"),
+    pytest.param(edit("ssto", setv("propulsion.rocket.thrust_offset.value", -2.0)),
+                 F("propulsion.rocket.thrust_offset.value", OUT + "got -2\\.0, expected a thrust offset in \\[-pi/2, pi/2\\] rad"),
+                 id="rocket-thrust-offset-minus-2-rad"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.specific_impulse.values.3", 0.0)),
+                 F("propulsion.airbreather.specific_impulse.values",
+                   ": entry not positive; got 0\\.0, expected specific impulses in \\(0, 100000\\] s"), id="airbreather-isp-table-zero"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.specific_impulse.values.0", 5e6)),
+                 F("propulsion.airbreather.specific_impulse.values", ": entry out of range; got 5000000\\.0, expected specific impulses"),
+                 id="airbreather-isp-table-huge"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.specific_impulse_phi_1.values.2", 1e7)),
+                 F("propulsion.airbreather.specific_impulse_phi_1.values", ": entry out of range; got 10000000\\.0"),
+                 id="airbreather-isp-phi-1-huge"),
+    pytest.param(edit("f4", setv("propulsion.airbreather.specific_impulse.value", 1e9)),
+                 F("propulsion.airbreather.specific_impulse.value", OUT + "got 1000000000\\.0, expected a specific impulse in \\(0, 100000\\] s"),
+                 id="thrust-table-isp-1e9"),
+    pytest.param(edit("ssto", setv("propulsion.rocket.vacuum_specific_impulse.value", 2e5)),
+                 F("propulsion.rocket.vacuum_specific_impulse.value", OUT + "got 200000\\.0, expected a specific impulse"),
+                 id="rocket-isp-2e5"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.low_speed_mode.specific_impulse.value", 1e300)),
+                 F("propulsion.airbreather.low_speed_mode.specific_impulse.value", OUT + "got 1e\\+300"), id="low-speed-isp-1e300"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.fuel_density.value", 1e6)),
+                 F("propulsion.airbreather.fuel_density.value", OUT + "got 1000000\\.0, expected a density in \\(0, 25000\\] kg/m\\^3"),
+                 id="fuel-density-1e6"),
+    pytest.param(edit("ssto", setv("propulsion.rocket.propellant_density", {"value": 2000.0, "units": "lb/ft^3"})),
+                 F("propulsion.rocket.propellant_density.value", ": out of range \\(32036\\.9 kg/m\\^3\\); got 2000\\.0"),
+                 id="propellant-density-in-lb-ft3-too-dense"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.stoichiometric_fuel_air_ratio.value", 1.5)),
+                 F("propulsion.airbreather.stoichiometric_fuel_air_ratio.value", OUT + "got 1\\.5, expected a ratio in \\(0, 1\\]"),
+                 id="fuel-air-ratio-above-one"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.fuel_capacity.value", 300000.0)),
+                 F("propulsion.airbreather.fuel_capacity.value",
+                   OUT + "got 300000\\.0, expected a mass in \\(0, 190000\\] kg: the fuel carried weighs no more than mass.maximum"),
+                 id="fuel-capacity-above-maximum-mass"),
+    pytest.param(edit("ssto", setv("propulsion.rocket.propellant_capacity", {"value": 500.0, "units": "t"})),
+                 F("propulsion.rocket.propellant_capacity.value", ": out of range \\(500000 kg\\); got 500\\.0"),
+                 id="propellant-capacity-above-maximum-mass"),
+    pytest.param(edit("f4", setv("limits.altitude_max.value", 2.0e6)),
+                 F("limits.altitude_max.value", OUT + "got 2000000\\.0, expected an altitude in \\(0, 1e\\+06\\] m"), id="altitude-max-2e6"),
+    pytest.param(edit("ssto", setv("envelope.duct_pressure.compression_efficiency.value", 1.2)),
+                 F("envelope.duct_pressure.compression_efficiency.value", OUT + "got 1\\.2, expected an efficiency in \\(0, 1\\]"),
+                 id="compression-efficiency-above-one"),
+    pytest.param(edit("ssto", setv("envelope.duct_pressure.psi_max.value", 0.5)),
+                 F("envelope.duct_pressure.psi_max.value", OUT + "got 0\\.5, expected a compression ratio >= 1"), id="psi-max-below-one"),
+    pytest.param(edit("f4", setv("aerodynamics.lift_curve_slope.axes.mach.values.0", -0.5)),
+                 F("aerodynamics.lift_curve_slope.axes.mach.values", ": negative Mach number; got -0\\.5, expected Mach numbers >= 0"),
+                 id="mach-axis-negative"),
+    pytest.param(edit("ssto", setv("propulsion.rocket.vacuum_thrust.value", 1e300)),
+                 F("propulsion.rocket.vacuum_thrust.value", OUT + "got 1e\\+300, expected a thrust of at most 6\\.22751e\\+08 N: a "
+                   "thrust-to-weight ratio of at most 1000 at mass.minimum = 63502\\.9 kg"), id="rocket-thrust-1e300"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.low_speed_mode.sea_level_static_thrust.value", 1e12)),
+                 F("propulsion.airbreather.low_speed_mode.sea_level_static_thrust.value", OUT + "got 1000000000000\\.0, expected a thrust"),
+                 id="low-speed-thrust-1e12"),
+    pytest.param(edit("f4", setv(f"{THRUST}.values.3.3", 1e20)),
+                 F(f"{THRUST}.values", ": entry out of range; got 1e\\+20, expected a thrust of at most 1\\.27\\d*e\\+08 N"),
+                 id="thrust-table-entry-1e20"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.equivalence_ratio.values.0", 50.0)),
+                 F("propulsion.airbreather.equivalence_ratio.values", ": entry out of range; got 50\\.0, expected equivalence ratios in \\[0, 10\\]"),
+                 id="equivalence-ratio-50"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.low_speed_mode.sea_level_pressure.value", 1e-300)),
+                 F("propulsion.airbreather.low_speed_mode.sea_level_pressure.value", OUT + "got 1e-300, expected a sea-level pressure"),
+                 id="sea-level-pressure-tiny"),
+    pytest.param(edit("ssto", setv("propulsion.airbreather.low_speed_mode.sea_level_temperature.value", 28815.0)),
+                 F("propulsion.airbreather.low_speed_mode.sea_level_temperature.value", OUT + "got 28815\\.0, expected a sea-level temperature"),
+                 id="sea-level-temperature-100x"),
+    pytest.param(edit("ssto", setv("reference.area.value", 1e300)),
+                 F("reference.area", ": wing loading 6\\.35e-296\\.\\.1\\.9e-295 kg/m\\^2; got 1e\\+300, expected a reference area with a "
+                   "wing loading in \\[0\\.1, 1e\\+06\\] kg/m\\^2"), id="reference-area-1e300"),
+    pytest.param(edit("f4", setv("reference.area", {"value": 49.2386, "units": "ft^2"}), setv("mass.maximum.value", 2.8e7),
+                      setv("mass.minimum.value", 1.3e7), setv("mass.default.value", 1.9e7)),
+                 F("reference.area", ": wing loading 2\\.84e\\+06\\.\\.6\\.12e\\+06 kg/m\\^2; got 4\\.57"), id="reference-area-tiny"),
+    # ---- consistency between fields (issue 17)
+    pytest.param(edit("ssto", setv("envelope.q_min_airbreather.value", 100000.0)),
+                 F("envelope.q_min_airbreather", "; got 100000\\.0, expected a dynamic pressure below envelope.q_max = 95760\\.5 Pa"),
+                 id="q-min-above-q-max"),
+    pytest.param(edit("ssto", setv("envelope.q_max.value", 23940.1)),
+                 F("envelope.q_min_airbreather", "; got 23940\\.1, expected a dynamic pressure below envelope.q_max = 23940\\.1 Pa"),
+                 id="q-min-equals-q-max"),
+    pytest.param(edit("ssto", delete("propulsion.airbreather")),
+                 F("envelope.q_min_airbreather", ": limit of an engine the vehicle does not have; got .*, expected no air-breather limit"),
+                 id="q-min-without-airbreather"),
+    pytest.param(edit("ssto", delete("propulsion.airbreather"), delete("envelope.q_min_airbreather")),
+                 F("envelope.duct_pressure", ": limit of an engine the vehicle does not have"), id="duct-limit-without-airbreather"),
+    pytest.param(edit("ssto", setv("limits.alpha_max.value", 0.3)),
+                 F("limits.alpha_max", ": outside the aerodynamic table; got 0\\.3, expected an angle of attack within the alpha axis of "
+                   "aerodynamics.lift_coefficient, \\[-0\\.017453, 0\\.20944\\] rad \\(the table is clamped"), id="alpha-max-beyond-aero-table"),
+    pytest.param(edit("ssto", setv("limits.alpha_min.value", -0.1)),
+                 F("limits.alpha_min", ": outside the aerodynamic table; got -0\\.1, expected an angle of attack within the alpha axis"),
+                 id="alpha-min-beyond-aero-table"),
+    pytest.param(edit("f4", setv("limits.mach_max.value", 2.5)),
+                 F("limits.mach_max", ": outside the aerodynamic table; got 2\\.5, expected a Mach number within the mach axis of "
+                   "aerodynamics.lift_curve_slope, up to 2"), id="mach-max-beyond-aero-table"),
 ]
 
 
@@ -497,3 +611,125 @@ def test_sha256_changes_when_the_model_changes(tmp_path, base, mutate):
     vehicle = load_vehicle(write(tmp_path, dumps(doc)))
     assert HEX64.fullmatch(vehicle.sha256)
     assert vehicle.sha256 != load_vehicle(base).sha256
+
+
+# --------------------------------------------------------------------------------------
+# Input files (vehicle, mission and sizing files share one reader): a regular file of at
+# most 1 MiB, UTF-8 with or without a byte-order mark
+
+LOADERS = {
+    "vehicle": (load_vehicle, VehicleFileError, "vehicle file", TEXT["ssto"]),
+    "mission": (load_mission, MissionError, "mission file",
+                resources.files("eclimb.runtime.missions").joinpath("f4.toml").read_text(encoding="utf-8")),
+    "sizing": (load_sizing, SizingError, "sizing file", VEHICLES.joinpath("ssto.sizing.toml").read_text(encoding="utf-8")),
+}
+KINDS = sorted(LOADERS)
+
+
+def _refused(kind: str, path, fragment: str) -> str:
+    load, error, _, _ = LOADERS[kind]
+    with pytest.raises(error) as info:
+        load(path)
+    message = str(info.value)
+    assert type(info.value) is error and message.startswith(f"{path}: ") and fragment in message, message
+    assert "\n" not in message
+    return message
+
+
+def _unblock_later(fifo: Path, seconds: float) -> threading.Timer:
+    """Open ``fifo`` for writing after ``seconds``, so that a reader blocked in ``open`` (the
+    bug this guards against) gets an empty file and the test fails instead of hanging."""
+    def unblock():
+        try:
+            os.close(os.open(fifo, os.O_WRONLY | os.O_NONBLOCK))
+        except OSError:  # no reader waiting: nothing to unblock
+            pass
+    timer = threading.Timer(seconds, unblock)
+    timer.daemon = True
+    timer.start()
+    return timer
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this platform")
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_fifo_is_refused_without_blocking(tmp_path, kind):
+    fifo = tmp_path / f"pipe.{kind}.toml"
+    os.mkfifo(fifo)
+    timer = _unblock_later(fifo, 20.0)
+    try:
+        message = _refused(kind, fifo, f"is a FIFO (named pipe), not a regular file; expected a {LOADERS[kind][2]}: "
+                                       "a regular file of at most 1 MiB")
+    finally:
+        timer.cancel()
+    assert message.endswith("1 MiB")
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="no /dev/zero")
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_device_is_refused_before_it_is_read(kind):
+    _refused(kind, Path("/dev/zero"), f"/dev/zero: is a character device, not a regular file; "
+                                      f"expected a {LOADERS[kind][2]}: a regular file of at most 1 MiB")
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_directory_is_refused(tmp_path, kind):
+    folder = tmp_path / f"folder.{kind}.toml"
+    folder.mkdir()
+    _refused(kind, folder, f"is a directory, not a {LOADERS[kind][2]}")
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_file_over_the_cap_is_refused_unread(tmp_path, kind):
+    big = tmp_path / f"big.{kind}.toml"
+    with open(big, "wb") as f:
+        f.truncate(4 << 30)  # sparse: 4 GiB that take no space, and must not be read
+    _refused(kind, big, f"is {4 << 30} bytes, over the 1 MiB limit; expected a {LOADERS[kind][2]}: "
+                        "a regular file of at most 1 MiB")
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_file_of_exactly_the_cap_is_read(tmp_path, kind):
+    load, _, _, text = LOADERS[kind]
+    padded = text.encode("utf-8") + b"#"
+    padded += b"x" * (MAX_TOML_BYTES - len(padded) - 1) + b"\n"
+    assert len(padded) == MAX_TOML_BYTES
+    at_cap = tmp_path / f"at_cap.{kind}.toml"
+    at_cap.write_bytes(padded)
+    load(at_cap)
+    over = tmp_path / f"over_cap.{kind}.toml"
+    over.write_bytes(padded + b"\n")
+    _refused(kind, over, f"is {MAX_TOML_BYTES + 1} bytes, over the 1 MiB limit")
+
+
+def _same(kind: str, a, b) -> bool:
+    if kind == "vehicle":
+        return a.sha256 == b.sha256 and a.content == b.content and a.title == b.title
+    if kind == "sizing":
+        return dataclasses.replace(a, source="") == dataclasses.replace(b, source="")
+    return a == b  # a Mission's source is not compared
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_utf8_byte_order_mark_is_accepted(tmp_path, kind):
+    """A Windows editor may begin a UTF-8 file with EF BB BF: the file loads as without it."""
+    load, _, _, text = LOADERS[kind]
+    plain, marked = tmp_path / f"plain.{kind}.toml", tmp_path / f"bom.{kind}.toml"
+    plain.write_bytes(text.encode("utf-8"))
+    marked.write_bytes(codecs.BOM_UTF8 + text.encode("utf-8"))
+    assert _same(kind, load(marked), load(plain))
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_after_a_byte_order_mark_errors_keep_the_files_positions(tmp_path, kind):
+    load, error, _, text = LOADERS[kind]
+    body = text.encode("utf-8")
+    cut = body.index(b"\n") + 1  # a Latin-1 byte at the start of the second line
+    bad = tmp_path / f"bad.{kind}.toml"
+    bad.write_bytes(codecs.BOM_UTF8 + body[:cut] + b"\xe9" + body[cut:])
+    with pytest.raises(error) as info:
+        load(bad)
+    assert f"at byte {3 + cut}" in str(info.value) or f"position {3 + cut}" in str(info.value), str(info.value)
+    twice = tmp_path / f"twice.{kind}.toml"  # a second mark is not a mark but text: TOML refuses it
+    twice.write_bytes(codecs.BOM_UTF8 * 2 + body)
+    with pytest.raises(error, match="TOML"):
+        load(twice)
