@@ -8,19 +8,30 @@ has the same number of jumps below the node, branch 1, the other maximum, where 
 one more or one fewer), and interpolates linearly between those. Where that maximum
 does not exist at a node (it has ceased to exist inside a jump cell), the two nodes on
 the query's own side of the jump are extrapolated instead.
+
+Every entry point that takes a table (:func:`open_table`, :func:`lookup`, and through
+:func:`check_table` the flights, the sizing closure and the transition arcs) checks it
+the same way: :func:`check_table`, done once per Dataset object and remembered.
 """
 
 from __future__ import annotations
 
+import json
+import math
 import os
+import re
+import weakref
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
+from .eom import OBJECTIVES
 from .vehicle_file import show_value
 
-__all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "lookup", "table_encoding"]
+__all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "check_table", "lookup",
+           "table_encoding", "recorded_vehicle_file"]
 
 #: Version of the table layout written by the pipeline and read here.
 TABLE_FORMAT = 1
@@ -34,6 +45,42 @@ REQUIRED_VARIABLES = ("V", "h", "mach", "alpha", "pi_a", "pi_r", "T_V", "D", "P"
 LABELS = ("pi_a", "pi_r", "constraint", "valid")
 
 REQUIRED_ATTRS = ("vehicle", "vehicle_sha256", "objective", "earth_model", "omega_gamma", "build_config")
+
+#: The table's layout: the dimensions of each variable (those listed in
+#: :data:`REQUIRED_VARIABLES` must be present; the others are checked where present).
+BRANCH_DIMS = ("branch", "energy", "mass", "K")
+JUMP_DIMS = ("jump", "mass", "K")
+TRANSITION_DIMS = ("jump", "n1", "n2", "mass", "K")
+LAYOUT = {
+    **{name: BRANCH_DIMS for name in ("V", "h", "mach", "alpha", "pi_a", "pi_r", "T_V", "D", "P", "Phi",
+                                      "P_over_Phi", "q", "fuel_flow", "constraint", "valid")},
+    **{name: JUMP_DIMS for name in ("jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2", "jump_gamma1",
+                                    "jump_gamma2", "jump_P_over_Phi1", "jump_P_over_Phi2", "jump_kind",
+                                    "jump_constraint1", "jump_constraint2", "best_n1", "best_n2", "track_cost",
+                                    "pair_cost", "choice_E0", "choice_E1")},
+    **{name: TRANSITION_DIMS for name in ("transition_n1", "transition_n2", "V_bar", "gamma_bar", "h_bar",
+                                          "depart_E", "rejoin_E", "rejoin_dh", "rejoin_dgamma", "transition_time",
+                                          "transition_fuel", "transition_cost", "excess_time", "excess_fuel",
+                                          "excess_cost", "transition_q_peak", "transition_alpha_peak",
+                                          "transition_n_low", "transition_n_high", "transition_status")},
+    "jump_count": ("mass", "K"),
+}
+
+#: The axes (coordinates over their own dimension): finite and strictly increasing.
+AXES = ("energy", "mass", "K", "n1", "n2")
+
+#: Earth models a table is built on (its ``earth_model`` attribute).
+EARTH_MODELS = ("flat", "spherical")
+
+#: Jump kinds (``jump_kind``): 0 no jump in this slot, 1 dive, 2 climb.
+JUMP_KINDS = ("none", "dive", "climb")
+
+#: A vehicle's name: as a vehicle file's ``name`` (runtime/vehicle_file.py), never a path.
+_NAME_RULE = "a vehicle's name (letters, digits, '_' and '-'), not a file's path"
+_SHA256 = re.compile(r"[0-9a-f]{64}")
+
+#: The largest vehicle file a table's recorded ``vehicle_source`` is read from. [bytes]
+_MAX_VEHICLE_FILE = 1 << 22
 
 
 class TableError(ValueError):
@@ -62,10 +109,8 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
     Raises
     ------
     TableError
-        If the file is missing, is not netCDF, is truncated, is not a table of this
-        format, lacks an attribute or a variable, has an energy, mass or K axis that is
-        not finite and strictly increasing, or a value that is not finite at a node
-        whose ``valid`` flag is 1. The message is one line naming the file.
+        If the file is missing, is not netCDF, is truncated, or fails
+        :func:`check_table`. The message is one line naming the file.
     """
     p = Path(path)
     if not p.exists() and "/" not in str(path) and not str(path).endswith(".nc"):
@@ -85,40 +130,270 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
     except Exception as exc:  # netCDF4 raises OSError, RuntimeError or ValueError for bad files
         reason = " ".join(str(exc).split())  # one line
         raise TableError(f"{p}: not a readable netCDF table ({type(exc).__name__}: {reason})") from None
+    _check_content(str(p), ds)
+    ds.attrs["path"] = str(p)
+    _remember(ds)
+    return ds
+
+
+# --------------------------------------------------------------------------------------
+# The checks
+
+
+#: Tables checked: id -> (weak reference, fingerprint), the most recent kept.
+_CHECKED: "OrderedDict[int, tuple]" = OrderedDict()
+_CHECKED_KEPT = 64
+
+
+def _fingerprint(ds: xr.Dataset) -> tuple:
+    """What a check depends on and a change would replace: each variable object and its
+    data object, and the attributes. (Values changed in place, inside an array, are not
+    seen: call :func:`check_table` with ``again=True`` after such a change.)"""
+    variables = tuple((name, id(var), id(getattr(var, "_data", None))) for name, var in ds.variables.items())
+    return variables, tuple((k, repr(v)) for k, v in ds.attrs.items())
+
+
+def _remember(ds: xr.Dataset) -> None:
+    _CHECKED[id(ds)] = (weakref.ref(ds), _fingerprint(ds))
+    _CHECKED.move_to_end(id(ds))
+    while len(_CHECKED) > _CHECKED_KEPT:
+        _CHECKED.popitem(last=False)
+
+
+def check_table(table: xr.Dataset, *, again: bool = False) -> xr.Dataset:
+    """Check an energy-state table in memory as :func:`open_table` checks a file.
+
+    The check runs once per Dataset object: a table checked (or opened by
+    :func:`open_table`) and not changed since (no variable or attribute replaced) is not
+    checked again; ``again=True`` forces it.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        A table (:func:`open_table`, :func:`eclimb.build_table`).
+    again : bool
+        Check it even if it was checked before.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``table`` itself.
+
+    Raises
+    ------
+    TableError
+        One line naming the table (its ``path`` attribute, else ``<table>``), the
+        attribute, variable or axis, the value and what was expected: a table of another
+        format; an attribute missing or of the wrong type or value (``vehicle`` a
+        vehicle's name, ``vehicle_sha256`` 64 hexadecimal digits, ``objective`` fuel or
+        time, ``earth_model`` flat or spherical, ``omega_gamma`` a finite number,
+        ``build_config`` a JSON object that agrees with them); a variable missing, not
+        numeric or with other dimensions than the layout's; an energy, mass, K, n1 or n2
+        axis missing, empty, not finite or not strictly increasing; load factors off the
+        dive convention (n1 < 1 < n2) or other than those the transitions were flown
+        with; a flag out of its values; a best pair the table does not fly; a value that
+        is not finite at a node whose ``valid`` flag is 1.
+    TypeError
+        ``table`` is not an xarray.Dataset.
+    """
+    if not isinstance(table, xr.Dataset):
+        raise TypeError(f"table={show_value(table)}: expected an energy-state table (xarray.Dataset; "
+                        f"got {type(table).__name__})")
+    hit = _CHECKED.get(id(table))
+    if not again and hit is not None and hit[0]() is table and hit[1] == _fingerprint(table):
+        return table
+    _check_content(str(table.attrs.get("path", "<table>")), table)
+    _remember(table)
+    return table
+
+
+def _scalar(value):
+    """A netCDF attribute as a Python scalar where it is one value (numpy scalars and
+    1-element arrays), else as it is."""
+    if isinstance(value, (np.generic, np.ndarray)) and np.size(value) == 1:
+        return np.ravel(value)[0].item()
+    return value
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _check_content(p: str, ds: xr.Dataset) -> None:
     fmt = ds.attrs.get("table_format")
     if fmt is None:
         raise TableError(f"{p}: not an eclimb energy-state table (no table_format attribute)")
-    if isinstance(fmt, (np.generic, np.ndarray)) and np.size(fmt) == 1:
-        fmt = np.ravel(fmt)[0].item()  # netCDF attributes come back as numpy scalars or 1-element arrays
-    if isinstance(fmt, bool) or not isinstance(fmt, (int, float)) or fmt != TABLE_FORMAT:
+    fmt = _scalar(fmt)
+    if not _is_number(fmt) or fmt != TABLE_FORMAT:
         raise TableError(f"{p}: table_format={show_value(fmt)}; expected {TABLE_FORMAT}, the format this eclimb reads")
     for name in REQUIRED_ATTRS:
         if name not in ds.attrs:
             raise TableError(f"{p}: attribute {name!r} is missing")
+    _check_attrs(p, ds)
     for name in REQUIRED_VARIABLES:
         if name not in ds.variables:
             raise TableError(f"{p}: variable {name!r} is missing")
-    for axis in ("energy", "mass", "K"):
-        if axis not in ds.variables:  # a dimension without its coordinate would read as 0, 1, 2, ...
-            raise TableError(f"{p}: variable {axis!r} (the {axis} axis) is missing")
-        values = ds[axis].values
-        if values.size == 0:
-            raise TableError(f"{p}: axis {axis!r} is empty; expected at least one value")
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            i = int(bad[0])
-            raise TableError(f"{p}: axis {axis!r} has {show_value(values[i])} at index {i}; expected finite values")
-        bad = np.flatnonzero(np.diff(values) <= 0)
-        if bad.size:
-            i = int(bad[0])
-            raise TableError(f"{p}: axis {axis!r} has {show_value(values[i + 1])} at index {i + 1} after "
-                             f"{show_value(values[i])}; expected strictly increasing values")
+    for axis in AXES:
+        _check_axis(p, ds, axis)
+    _check_load_factors(p, ds)
+    if ds.sizes.get("branch") != 2:
+        raise TableError(f"{p}: dimension 'branch' has {ds.sizes.get('branch', 0)} entries; expected 2 (the optimum "
+                         "and the second-best maximum)")
+    for name, dims in LAYOUT.items():
+        if name not in ds.variables:
+            continue
+        da = ds[name]
+        if da.dims != dims:
+            raise TableError(f"{p}: variable {name!r} has dimensions {da.dims}; expected {dims}")
+        if da.dtype.kind not in "biuf":
+            raise TableError(f"{p}: variable {name!r} holds {da.dtype} values; expected numbers")
+    _check_flags(p, ds)
+    _check_transitions(p, ds)
     _check_finite_where_valid(p, ds)
-    ds.attrs["path"] = str(p)
-    return ds
 
 
-def _check_finite_where_valid(p: Path, ds: xr.Dataset) -> None:
+def _check_attrs(p: str, ds: xr.Dataset) -> None:
+    a = ds.attrs
+    text = {name: a[name] if isinstance(a[name], str) else None for name in REQUIRED_ATTRS}
+    name = text["vehicle"]
+    if not name or not all(c.isalnum() or c in "_-" for c in name):
+        raise TableError(f"{p}: vehicle={show_value(_scalar(a['vehicle']))}; expected {_NAME_RULE}")
+    if text["vehicle_sha256"] is None or not _SHA256.fullmatch(text["vehicle_sha256"]):
+        raise TableError(f"{p}: vehicle_sha256={show_value(_scalar(a['vehicle_sha256']))}; expected 64 lowercase "
+                         "hexadecimal digits (the sha256 of the vehicle the table was built for)")
+    for key, allowed in (("objective", OBJECTIVES), ("earth_model", EARTH_MODELS)):
+        if text[key] not in allowed:
+            raise TableError(f"{p}: {key}={show_value(_scalar(a[key]))}; expected one of "
+                             f"{', '.join(map(repr, allowed))}")
+    for key in ("omega_gamma", "latitude_deg", "azimuth_deg"):
+        if key in a:
+            value = _scalar(a[key])
+            if not (_is_number(value) and math.isfinite(value)):
+                raise TableError(f"{p}: {key}={show_value(value)}; expected one finite number")
+    if "history" in a and not isinstance(a["history"], str):
+        raise TableError(f"{p}: history={show_value(_scalar(a['history']))}; expected text")
+    if text["build_config"] is None:
+        raise TableError(f"{p}: build_config={show_value(_scalar(a['build_config']))}; expected a JSON object (the "
+                         "build's settings) as text")
+    try:
+        config = json.loads(a["build_config"])
+    except ValueError as exc:
+        raise TableError(f"{p}: build_config={show_value(a['build_config'])} is not JSON ({exc}); expected a JSON "
+                         "object (the build's settings)") from None
+    if not isinstance(config, dict):
+        raise TableError(f"{p}: build_config={show_value(a['build_config'])}; expected a JSON object (the build's "
+                         "settings)")
+    _check_build_config(p, ds, config)
+
+
+def _check_build_config(p: str, ds: xr.Dataset, config: dict) -> None:
+    """What build_config records agrees with the attributes flights read."""
+    a = ds.attrs
+    if "objective" in config and config["objective"] != a["objective"]:
+        raise TableError(f"{p}: objective={a['objective']!r}; expected {show_value(config['objective'])}, the "
+                         "objective build_config records")
+    source = config.get("vehicle_source")
+    if source is not None and not isinstance(source, str):
+        raise TableError(f"{p}: build_config vehicle_source={show_value(source)}; expected a file's path (text)")
+    if "earth" not in config:
+        return
+    earth = config["earth"]
+    if not isinstance(earth, dict):
+        raise TableError(f"{p}: build_config earth={show_value(earth)}; expected a JSON object")
+    if earth.get("model", a["earth_model"]) != a["earth_model"]:
+        raise TableError(f"{p}: earth_model={a['earth_model']!r}; expected {show_value(earth['model'])}, the earth "
+                         "model build_config records")
+    for key in ("omega_gamma", "latitude_deg", "azimuth_deg"):
+        value = earth.get(key)
+        if value is None:
+            continue
+        if not (_is_number(value) and math.isfinite(value)):
+            raise TableError(f"{p}: build_config earth {key}={show_value(value)}; expected a finite number or null")
+        if key in a and not math.isclose(value, _scalar(a[key]), rel_tol=1e-9, abs_tol=1e-12):
+            raise TableError(f"{p}: attribute {key}={show_value(_scalar(a[key]))}; expected {show_value(value)}, "
+                             f"the {key} build_config records")
+
+
+def _check_axis(p: str, ds: xr.Dataset, axis: str) -> None:
+    if axis not in ds.variables:  # a dimension without its coordinate would read as 0, 1, 2, ...
+        raise TableError(f"{p}: variable {axis!r} (the {axis} axis) is missing")
+    if ds[axis].dims != (axis,):
+        raise TableError(f"{p}: axis {axis!r} has dimensions {ds[axis].dims}; expected ({axis!r},)")
+    if ds[axis].dtype.kind not in "biuf":
+        raise TableError(f"{p}: axis {axis!r} holds {ds[axis].dtype} values; expected numbers")
+    values = ds[axis].values
+    if values.size == 0:
+        raise TableError(f"{p}: axis {axis!r} is empty; expected at least one value")
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        i = int(bad[0])
+        raise TableError(f"{p}: axis {axis!r} has {show_value(values[i])} at index {i}; expected finite values")
+    bad = np.flatnonzero(np.diff(values) <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise TableError(f"{p}: axis {axis!r} has {show_value(values[i + 1])} at index {i + 1} after "
+                         f"{show_value(values[i])}; expected strictly increasing values")
+
+
+def _check_load_factors(p: str, ds: xr.Dataset) -> None:
+    """The dive convention of the transition axes: n1 < 1 < n2 (a climb flies the swapped pair)."""
+    for axis, off, side in (("n1", ds["n1"].values >= 1.0, "below"), ("n2", ds["n2"].values <= 1.0, "above")):
+        bad = np.flatnonzero(off)
+        if bad.size:
+            i = int(bad[0])
+            raise TableError(f"{p}: axis {axis!r} has {show_value(ds[axis].values[i])} at index {i}; expected load "
+                             f"factors {side} 1 (the dive convention n1 < 1 < n2; a climb flies the swapped pair)")
+
+
+def _where(ds: xr.Dataset, dims, index) -> str:
+    return ", ".join(f"{d}={ds[d].values[i]:.6g}" if d in ds.variables else f"{d}[{i}]"
+                     for d, i in zip(dims, (int(i) for i in index)))
+
+
+def _check_flags(p: str, ds: xr.Dataset) -> None:
+    for name, allowed, meaning in (("valid", (0, 1), "0 or 1"),
+                                   ("jump_kind", (0, 1, 2), "0 (no jump), 1 (dive) or 2 (climb)")):
+        values = ds[name].values
+        bad = np.argwhere(~np.isin(values, allowed))
+        if bad.size:
+            raise TableError(f"{p}: variable {name!r} is {show_value(values[tuple(bad[0])])} at "
+                             f"{_where(ds, ds[name].dims, bad[0])}; expected {meaning}")
+    kind, jE = ds["jump_kind"].values, ds["jump_E"].values
+    bad = np.argwhere(np.isfinite(jE) & (kind == 0))
+    if bad.size:
+        raise TableError(f"{p}: variable 'jump_kind' is 0 at {_where(ds, JUMP_DIMS, bad[0])}, where jump_E="
+                         f"{show_value(jE[tuple(bad[0])])}; expected 1 (dive) or 2 (climb) where there is a jump")
+
+
+def _check_transitions(p: str, ds: xr.Dataset) -> None:
+    """The transitions were flown with the pairs of the n1, n2 axes (a dive (n1, n2), a
+    climb the swapped pair), and each best pair is one the table flies there."""
+    n1, n2 = ds["n1"].values, ds["n2"].values
+    kind = ds["jump_kind"].values[:, None, None]
+    dive, climb = kind == 1, kind == 2
+    grid1, grid2 = n1[None, :, None, None, None], n2[None, None, :, None, None]
+    expected = {"transition_n1": np.where(dive, grid1, np.where(climb, grid2, np.nan)),
+                "transition_n2": np.where(dive, grid2, np.where(climb, grid1, np.nan))}
+    for name, want in expected.items():
+        got = ds[name].values
+        bad = np.argwhere(np.isfinite(got) & ~np.isclose(got, want, rtol=0.0, atol=1e-9))
+        if bad.size:
+            i = tuple(bad[0])
+            how = {1: "a dive flies (n1, n2)", 2: "a climb flies the swapped pair (n2, n1)"}.get(
+                int(kind[i[0], 0, 0, i[3], i[4]]), "no jump in this slot")
+            raise TableError(f"{p}: variable {name!r} is {show_value(got[i])} at {_where(ds, TRANSITION_DIMS, i)}; "
+                             f"expected {show_value(want[i])} from the n1, n2 axes ({how})")
+    b1, b2 = ds["best_n1"].values, ds["best_n2"].values
+    flown = ((ds["transition_n1"].values == b1[:, None, None]) & (ds["transition_n2"].values == b2[:, None, None])
+             & (ds["transition_status"].values == 0)).any(axis=(1, 2))
+    bad = np.argwhere((np.isfinite(b1) | np.isfinite(b2)) & ~flown)
+    if bad.size:
+        i = tuple(bad[0])
+        raise TableError(f"{p}: variable 'best_n1' is {show_value(b1[i])} (best_n2 {show_value(b2[i])}) at "
+                         f"{_where(ds, JUMP_DIMS, i)}; expected a pair the table flies there (transition_status 0)")
+
+
+def _check_finite_where_valid(p: str, ds: xr.Dataset) -> None:
     """Every float branch variable is finite wherever ``valid`` says the node has an optimum."""
     dims = ds["valid"].dims
     valid = ds["valid"].values > 0
@@ -128,10 +403,50 @@ def _check_finite_where_valid(p: Path, ds: xr.Dataset) -> None:
             continue
         bad = np.argwhere(valid & ~np.isfinite(da.values))
         if bad.size:
-            at = dict(zip(dims, (int(i) for i in bad[0])))
-            where = ", ".join(f"{d}={ds[d].values[i]:.6g}" if d in ds.variables else f"{d}[{i}]" for d, i in at.items())
-            raise TableError(f"{p}: variable {name!r} is {show_value(da.values[tuple(bad[0])])} at {where}, where "
-                             f"valid=1; expected a finite value wherever valid is 1")
+            raise TableError(f"{p}: variable {name!r} is {show_value(da.values[tuple(bad[0])])} at "
+                             f"{_where(ds, dims, bad[0])}, where valid=1; expected a finite value wherever valid is 1")
+
+
+def recorded_vehicle_file(table: xr.Dataset) -> tuple[Path | None, str]:
+    """The vehicle file a table records it was built from (``build_config["vehicle_source"]``),
+    if it may be read: an absolute path to an existing regular ``.toml`` file (of at most
+    4 MiB). A table names its vehicle; it does not choose which files are read: a
+    relative path (which would resolve against the working directory), a device, a
+    folder or a file of another kind is never opened.
+
+    Returns
+    -------
+    (Path or None, str)
+        The file, or None and why not (for a message: "the table records no vehicle
+        file ...", "the file it was built from, PATH, no longer exists", ...). Whether it
+        is the table's vehicle (its name and sha256) is for the caller to check.
+    """
+    try:
+        source = json.loads(table.attrs["build_config"]).get("vehicle_source")
+    except (KeyError, TypeError, ValueError, AttributeError):
+        source = None
+    if not (isinstance(source, str) and source):
+        return None, "the table records no vehicle file (build_config has no vehicle_source)"
+    shown = show_value(source) if any(not c.isprintable() for c in source) else source
+    path = Path(source)
+    if not path.is_absolute():
+        return None, (f"the file it records, {shown}, is not an absolute path (a table's recorded file is read only "
+                      "from an absolute path)")
+    if path.suffix != ".toml":
+        return None, f"the file it records, {shown}, is not a .toml vehicle file"
+    try:
+        exists = path.exists()
+        regular = path.is_file()
+        size = path.stat().st_size if regular else 0
+    except (OSError, ValueError):
+        exists = regular = False
+    if not exists:
+        return None, f"the file it was built from, {shown}, no longer exists"
+    if not regular:
+        return None, f"the file it records, {shown}, is not a regular file"
+    if size > _MAX_VEHICLE_FILE:
+        return None, f"the file it records, {shown}, is {size} bytes, too large for a vehicle file"
+    return path, ""
 
 
 def _bracket(axis: np.ndarray, q: np.ndarray):
@@ -186,6 +501,18 @@ def lookup(table: xr.Dataset, E, m, K=0.0, variables=("V", "h", "P_over_Phi", "p
         ``name -> ndarray`` of the broadcast shape; also ``"jumps_below"``, the number of
         jumps below E on the query's path.
 
+    Raises
+    ------
+    ValueError
+        A query outside the table is refused, not clamped nor extrapolated (as
+        :func:`~eclimb.fly` refuses a mission outside it): an E, m or K that is NaN,
+        infinite, or outside the table's energy, mass or K axis (a table with one K node
+        answers at that K only); or a name in ``variables`` that is not a branch
+        variable. One line naming the argument (with its index for an array), the value
+        and the table's range.
+    TableError
+        A table that fails :func:`check_table` (checked once per Dataset).
+
     Notes
     -----
     Energy: cubic Lagrange on the four nodes around E where all four carry the query's
@@ -195,9 +522,18 @@ def lookup(table: xr.Dataset, E, m, K=0.0, variables=("V", "h", "P_over_Phi", "p
     and Φ (linear in K at fixed V), far closer than interpolating the ratio. Throttles
     and the constraint flag are labels from the nearest node, never averaged.
     """
+    check_table(table)
+    wanted = [variables] if isinstance(variables, str) else list(variables)
+    for name in wanted:
+        if not (isinstance(name, str) and LAYOUT.get(name) == BRANCH_DIMS):
+            raise ValueError(f"lookup: variables: {show_value(name)} is not a branch variable of the table; expected "
+                             f"some of {', '.join(n for n, d in LAYOUT.items() if d == BRANCH_DIMS)}")
     E, m, K = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (E, m, K)))
     shape = E.shape
-    wanted = list(variables)
+    where = table.attrs.get("path", "<table>")
+    for arg, q, axis, what, unit in (("E", E, "energy", "energies", "m"), ("m", m, "mass", "masses", "kg"),
+                                     ("K", K, "K", "K", "kg/m3")):
+        _check_query(arg, q, table[axis].values, what, unit, where)
     names = list(dict.fromkeys(wanted + (["P", "Phi"] if "P_over_Phi" in wanted else [])))
     E, m, K = E.ravel(), m.ravel(), K.ravel()
     energy = table["energy"].values
@@ -274,6 +610,27 @@ def lookup(table: xr.Dataset, E, m, K=0.0, variables=("V", "h", "P_over_Phi", "p
     result["jumps_below"] = below_q.reshape(shape)
     return result
 
+
+
+def _check_query(arg: str, q: np.ndarray, axis: np.ndarray, what: str, unit: str, where: str) -> None:
+    """A lookup argument finite and within its axis (to 1e-9 of the axis' scale)."""
+    flat = q.ravel()
+
+    def label(i):
+        return arg if q.ndim == 0 else f"{arg}[{', '.join(str(int(x)) for x in np.unravel_index(i, q.shape))}]"
+
+    bad = np.flatnonzero(~np.isfinite(flat))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"lookup: {label(i)}={show_value(flat[i])}: expected a finite value within the table's "
+                         f"{what} {axis[0]:g}..{axis[-1]:g} {unit} ({where})")
+    tol = 1e-9 * max(abs(axis[0]), abs(axis[-1]), 1.0)
+    bad = np.flatnonzero((flat < axis[0] - tol) | (flat > axis[-1] + tol))
+    if bad.size:
+        i = int(bad[0])
+        only = " (the table's one node: it answers there only)" if axis.size == 1 else ""
+        raise ValueError(f"lookup: {label(i)}={show_value(flat[i])}: outside the table's {what} "
+                         f"{axis[0]:g}..{axis[-1]:g} {unit}{only} ({where})")
 
 def _column_values(arrays, names, E, energy, jj, kk, Ebar_q, jE):
     """Values on column (jj, kk) of the maximum the query is on, interpolated in E.

@@ -381,3 +381,80 @@ def test_extrapolate_needs_cubic(method):
 def test_cubic_needs_four_nodes(nx, ny):
     with pytest.raises(ValueError, match=rf"at least 4 nodes per axis, got {nx} x {ny}"):
         table2d(np.arange(float(nx)), np.arange(float(ny)), np.zeros((nx, ny)), "cubic")
+
+
+# --------------------------------------------------------------------------------------
+# eclimb.lookup (runtime/table.py): a query outside the table is refused, never clamped
+# or extrapolated (issue 17). The shipped f4 table: energies, masses, K = 0 only.
+
+
+@pytest.fixture(scope="module")
+def f4_table():
+    import eclimb
+
+    return eclimb.open_table("f4")
+
+
+def _lookup_refused(table, E, m, K, *fragments):
+    import eclimb
+
+    with pytest.raises(ValueError) as info:
+        eclimb.lookup(table, E, m, K)
+    assert type(info.value) is ValueError  # the table is fine: not a TableError
+    message = str(info.value)
+    assert message.splitlines() == [message]
+    assert message.startswith("lookup: ") and message.endswith(f"({table.attrs['path']})"), message
+    for fragment in fragments:
+        assert fragment in message, message
+    return message
+
+
+def test_lookup_answers_on_the_edges_of_the_table(f4_table):
+    import eclimb
+
+    e, ms, Ks = f4_table.energy.values, f4_table.mass.values, f4_table.K.values
+    r = eclimb.lookup(f4_table, [e[0], e[-1], e[len(e) // 2]], [ms[0], ms[-1], ms[1]], Ks[0])
+    assert r["V"].shape == (3,)
+    assert np.all(np.isfinite(r["V"][np.isfinite(r["h"])]))
+
+
+@pytest.mark.parametrize("which, value, fragment", [
+    ("E", -5e5, "E=-500000.0: outside the table's energies "),
+    ("E", "low", "E=%r: outside the table's energies "),
+    ("E", "high", "E=%r: outside the table's energies "),
+    ("m", "low", "m=%r: outside the table's masses "),
+    ("m", "high", "m=%r: outside the table's masses "),
+    ("K", 5.0, "K=5.0: outside the table's K 0..0 kg/m3 (the table's one node: it answers there only)"),
+    ("K", -1.0, "K=-1.0: outside the table's K "),
+    ("E", np.nan, "E=nan: expected a finite value within the table's energies "),
+    ("m", np.inf, "m=inf: expected a finite value within the table's masses "),
+    ("K", np.nan, "K=nan: expected a finite value within the table's K "),
+])
+def test_lookup_refuses_a_query_outside_the_table(f4_table, which, value, fragment):
+    e, ms = f4_table.energy.values, f4_table.mass.values
+    edges = {"E": (e[0], e[-1]), "m": (ms[0], ms[-1])}
+    if value in ("low", "high"):
+        lo, hi = edges[which]
+        value = float(lo * (1 - 1e-6) if value == "low" else hi * (1 + 1e-6))
+        fragment = fragment % value
+    q = {"E": e[3], "m": ms[2], "K": 0.0, which: value}
+    unit = {"E": " m (", "m": " kg (", "K": " kg/m3"}[which]
+    _lookup_refused(f4_table, q["E"], q["m"], q["K"], fragment, unit)
+
+
+def test_lookup_names_the_first_bad_element_of_an_array(f4_table):
+    e, ms = f4_table.energy.values, f4_table.mass.values
+    E = np.full((2, 3), e[5])
+    E[1, 2] = -5e5
+    _lookup_refused(f4_table, E, ms[1], 0.0, "E[1, 2]=-500000.0: outside the table's energies")
+    _lookup_refused(f4_table, e[5], [ms[1], np.nan], 0.0, "m[1]=nan: expected a finite value")
+
+
+def test_lookup_refuses_an_unknown_variable(f4_table):
+    import eclimb
+
+    with pytest.raises(ValueError, match=r"^lookup: variables: 'jump_E' is not a branch variable of the table; "
+                                         r"expected some of V, h, "):
+        eclimb.lookup(f4_table, 5000.0, 20000.0, 0.0, variables=("V", "jump_E"))
+    r = eclimb.lookup(f4_table, 5000.0, 20000.0, 0.0, variables="mach")  # one name: as a list of one
+    assert set(r) == {"mach", "jumps_below"}

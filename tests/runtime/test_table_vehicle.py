@@ -333,3 +333,87 @@ def test_a_relative_vehicle_path_is_recorded_absolute(tmp_path, monkeypatch):
     assert source == str((tmp_path / "myf4.toml").resolve())
     monkeypatch.chdir(Path(eclimb.__file__).parent)
     assert table_vehicle(table).source == source
+
+
+# --------------------------------------------------------------------------------------
+# A table names its vehicle; it does not choose which files are read (issue 17)
+
+
+@pytest.fixture
+def loads(monkeypatch):
+    """The arguments of every load_vehicle call of runtime/flight.py."""
+    import eclimb.runtime.flight as flight
+
+    calls = []
+    real = flight.load_vehicle
+    monkeypatch.setattr(flight, "load_vehicle", lambda arg: calls.append(str(arg)) or real(arg))
+    return calls
+
+
+def _with_source(table: xr.Dataset, source) -> xr.Dataset:
+    out = table.copy()
+    out.attrs = {**table.attrs, "build_config": json.dumps({**json.loads(table.attrs["build_config"]),
+                                                            "vehicle_source": source})}
+    return out
+
+
+@pytest.mark.parametrize("source", ["/etc/passwd", "f4.toml", "./f4.toml", "folder.toml", "/dev/null",
+                                    "/nonexistent/f4.toml"])
+def test_a_recorded_source_that_is_not_an_absolute_vehicle_file_is_not_read(tmp_path, monkeypatch, loads, source):
+    """The shipped f4 table recording another file: never opened (a relative path would
+    resolve against the working directory, where a valid copy of f4 waits); the shipped
+    f4 flies it."""
+    shutil.copy(eclimb.load_vehicle("f4").source, tmp_path / "f4.toml")
+    (tmp_path / "folder.toml").mkdir()
+    monkeypatch.chdir(tmp_path)
+    shipped = eclimb.load_vehicle("f4").source
+    loads.clear()
+    v = table_vehicle(_with_source(eclimb.open_table("f4"), source))
+    assert v.source == shipped
+    assert loads == [shipped]
+
+
+def test_a_shipped_name_is_not_a_file_of_the_working_directory(tmp_path, monkeypatch, loads):
+    """A table of vehicle 'f4' in a folder holding files named f4 and f4.toml: the
+    shipped f4 is loaded from eclimb's folder (load_vehicle("f4") would take ./f4)."""
+    table = eclimb.open_table("f4").copy()
+    config = json.loads(table.attrs["build_config"])
+    del config["vehicle_source"]
+    table.attrs = {**table.attrs, "build_config": json.dumps(config)}
+    shipped = eclimb.load_vehicle("f4").source
+    (tmp_path / "f4").write_text("not a vehicle\n")
+    (tmp_path / "f4.toml").write_text("not a vehicle either\n")
+    monkeypatch.chdir(tmp_path)
+    loads.clear()
+    assert table_vehicle(table).source == shipped
+    assert loads == [shipped]
+
+
+def test_a_relative_recorded_source_of_a_vehicle_not_shipped_is_refused(myf4, tmp_path, monkeypatch, loads):
+    """The file sits right there in the working directory, under the relative name the
+    table records: still not read; the message says why and to pass --vehicle."""
+    path, table, _ = myf4
+    shutil.copy(path, tmp_path / "myf4.toml")
+    monkeypatch.chdir(tmp_path)
+    loads.clear()
+    with pytest.raises(eclimb.TableError) as info:
+        table_vehicle(_with_source(table, "myf4.toml"))
+    message = str(info.value)
+    assert message.splitlines() == [message]
+    assert ("vehicle='myf4' is not a shipped vehicle, and the file it records, myf4.toml, is not an absolute path"
+            in message and "as vehicle= (eclimb fly/close: --vehicle)" in message), message
+    assert loads == []
+
+
+def test_cli_close_refuses_a_table_naming_a_path(tmp_path, capsys):
+    """`eclimb close` used to open the table's vehicle attribute as a file (/etc/passwd)."""
+    table = eclimb.open_table("f4")
+    table.attrs = {**table.attrs, "vehicle": "/etc/passwd"}
+    del table.attrs["path"]
+    path = tmp_path / "passwd_table.nc"
+    table.to_netcdf(path)
+    assert cli.main(["close", str(path), "--K", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.splitlines() == [err]
+    assert err == (f"eclimb: error: {path}: vehicle='/etc/passwd'; expected a vehicle's name (letters, digits, '_' "
+                   "and '-'), not a file's path")
