@@ -16,13 +16,14 @@ import json
 import math
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from eclimb.runtime.atmosphere import Atmosphere
-from eclimb.runtime.atomic import atomic_write
+from eclimb.runtime.atomic import atomic_write, remove_stale_temporaries, temporary_name_pattern
 from eclimb.runtime.earth import coriolis_omega_gamma
 from eclimb.runtime.table import TABLE_FORMAT, table_encoding
 from eclimb.runtime.vehicle import Vehicle, load_vehicle
@@ -39,12 +40,13 @@ from .energy_state import (
     speed_range,
     variable_attrs,
 )
-from .grids import GENERIC_DEFAULTS, VEHICLE_DEFAULTS, grid_from_spec
+from .grids import GENERIC_DEFAULTS, VEHICLE_DEFAULTS, grid_from_spec, grid_size, parse_grid
 from .jumps import JUMP_KINDS, Jumps, align_jump_slots, find_jump_cells, refine_jumps
 from .progress import ProgressBar
 from .transitions import DIVE_N1, DIVE_N2, TRANSITION_STATUS, column_transitions
 
-__all__ = ["build_table", "write_table", "reachable_energy", "default_build"]
+__all__ = ["build_table", "write_table", "reachable_energy", "default_build", "check_table_path",
+           "check_table_size"]
 
 JUMP_VARIABLES = {
     "jump_E": ("m", "energy of the jump, where the two maxima are equal (E bar)"),
@@ -212,10 +214,172 @@ def _client(scheduler):
         raise ValueError(f"scheduler {scheduler!r} is unreachable: {exc}") from None
 
 
+#: Points of the energy grid of a vehicle without default grids (geometric, up to what it reaches).
+_GENERIC_ENERGY_POINTS = 200
+
+#: Bytes of a table per (energy, mass, K) node: its branch variables (float64, the
+#: constraint and valid flags one byte each) at the two branches. The jump and transition
+#: variables are over (jump, n1, n2, mass, K), a few jumps: small beside them.
+TABLE_BYTES_PER_NODE = 2 * (8 * (len(BRANCH_VARIABLES) - 2) + 2)
+
+#: How many times over a build holds its table at its peak: the columns computed, the
+#: table assembled from them, the table resolved for the flights of the transition choice,
+#: the netCDF write's buffers (an estimate, rounded up).
+BUILD_MEMORY_FACTOR = 4
+
+#: Memory assumed where the operating system does not say (os.sysconf). [bytes]
+_FALLBACK_MEMORY = 16 * 2**30
+
+#: Axes a flight moves along, and why (the runtime refuses a table with one node on either:
+#: runtime.flight.Guidance).
+_FLOWN_AXES = {"energy": "a flight changes its energy", "mass": "a flight burns fuel"}
+
+
+def memory_bytes() -> int:
+    """The machine's physical memory (``os.sysconf``), or 16 GiB where it does not say. [bytes]"""
+    try:
+        n = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, OSError, ValueError):
+        return _FALLBACK_MEMORY
+    return int(n) if n > 0 else _FALLBACK_MEMORY
+
+
+def _blame(name: str, text: str, given: dict, v: Vehicle) -> str:
+    """The grid a message is about: the option as given, or the vehicle's default."""
+    if given[name]:
+        return f"--{name} {text!r}"
+    return f"the default {name} grid of vehicle {v.name!r}, {text!r} (set --{name} to choose another)"
+
+
+def _blamed(exc: ValueError, name: str, spec, given: dict, v: Vehicle) -> ValueError:
+    """A grid's error about a default spec, reworded not to look given."""
+    message = str(exc)
+    prefix = f"--{name} {spec!r}: "
+    if given[name]:
+        return exc
+    return ValueError(f"{_blame(name, str(spec), given, v)}: {message[len(prefix):] if message.startswith(prefix) else message}")
+
+
+def _grid_size(spec, name: str, given: dict, v: Vehicle) -> int:
+    try:
+        return grid_size(spec, name)
+    except ValueError as exc:
+        raise _blamed(exc, name, spec, given, v) from None
+
+
+def _grid(spec, name: str, given: dict, v: Vehicle) -> tuple[np.ndarray, str]:
+    try:
+        return grid_from_spec(spec, name)
+    except ValueError as exc:
+        raise _blamed(exc, name, spec, given, v) from None
+
+
+def _spec_text(spec) -> str:
+    if isinstance(spec, str):
+        return spec
+    arr = np.atleast_1d(np.asarray(spec, dtype=np.float64))
+    return ",".join(f"{x:g}" for x in arr) if arr.size <= 4 else f"{arr.size} values {arr[0]:g}..{arr[-1]:g}"
+
+
+def check_table_size(sizes: dict, specs: dict, given: dict, v: Vehicle) -> None:
+    """Refuse, before any work, grids whose table would not fit in this machine's memory
+    (:data:`TABLE_BYTES_PER_NODE` per node, :data:`BUILD_MEMORY_FACTOR` times over,
+    against :func:`memory_bytes`)."""
+    nodes = sizes["energy"] * sizes["mass"] * sizes["K"]
+    table = nodes * TABLE_BYTES_PER_NODE
+    memory = memory_bytes()
+    if table * BUILD_MEMORY_FACTOR <= memory:
+        return
+    grids = " x ".join(f"{'' if given[n] else 'default '}--{n} {_spec_text(specs[n])!r}"
+                       for n in ("energy", "mass", "K") if specs[n] is not None)
+    gib = 2.0**30
+    raise ValueError(f"{grids}: {sizes['energy']} x {sizes['mass']} x {sizes['K']} = {nodes:.4g} (energy, mass, K) "
+                     f"nodes, a table of {table / gib:.4g} GiB (a build holds it about {BUILD_MEMORY_FACTOR} times "
+                     f"over): expected at most {memory / BUILD_MEMORY_FACTOR / gib:.4g} GiB of table on this machine "
+                     f"({memory / gib:.4g} GiB of memory); use coarser grids")
+
+
+def _check_flyable(axis: str, n: int, spec, given: dict, v: Vehicle) -> None:
+    """Refuse a one-node energy or mass grid: the table could not be flown."""
+    if n >= 2:
+        return
+    unit = "m" if axis == "energy" else "kg"
+    value = float(parse_grid(spec, axis)[0])
+    raise ValueError(f"{_blame(axis, _spec_text(spec), given, v)}: axis {axis!r} has 1 node ({value:g} {unit}); "
+                     f"expected at least 2 to fly ({_FLOWN_AXES[axis]})")
+
+
+def _worker_dies_with(parent: int) -> None:
+    """Initializer of a build's worker process: die with the build. On Linux the kernel
+    sends SIGKILL when the parent dies (prctl PR_SET_PDEATHSIG), even by SIGKILL; a parent
+    already gone by then ends the worker at once. Ctrl-C is the parent's to handle (it
+    ends the workers): the workers ignore SIGINT, which the terminal sends to them too."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            PR_SET_PDEATHSIG = 1
+            libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl: the parent's cleanup still ends the workers
+            pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+
+class _worker_pool:
+    """The process pool of a local build, whose workers die with it: on any exception
+    (an error, Ctrl-C, the CLI's SIGTERM) they are killed at once rather than left to
+    finish their tasks, and on Linux the kernel kills them if the build process dies
+    (:func:`_worker_dies_with`). Fork where the platform has it: spawned workers would
+    re-import the caller's ``__main__``, which breaks scripts without an ``if __name__ ==
+    "__main__"`` guard."""
+
+    def __enter__(self):
+        import functools
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        import dask
+        from dask.multiprocessing import initialize_worker_process
+
+        # as dask's own pool: the same string hashes in every worker
+        if os.environ.get("PYTHONHASHSEED") in (None, "0"):
+            os.environ["PYTHONHASHSEED"] = "6640"
+        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        workers = dask.config.get("num_workers", None) or os.cpu_count() or 1
+        init = functools.partial(initialize_worker_process,
+                                 user_initializer=functools.partial(_worker_dies_with, os.getpid()))
+        self.pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=init)
+        return self.pool
+
+    def __exit__(self, kind, exc, tb):
+        if kind is None:
+            self.pool.shutdown(wait=True)
+            return False
+        processes = list((getattr(self.pool, "_processes", None) or {}).values())
+        for p in processes:
+            try:
+                p.kill()
+            except (OSError, ValueError):
+                pass
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for p in processes:
+            try:
+                p.join(timeout=5)
+            except (OSError, ValueError, AssertionError):
+                pass
+        return False
+
+
 def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=None, mass=None, K=None,
                 flat_earth: bool | None = None, latitude: float | None = None, azimuth: float | None = None,
                 quick: bool = False, scheduler=None, local_scheduler: str = "processes",
-                progress: bool | None = None, settings: dict | None = None) -> xr.Dataset:
+                progress: bool | None = None, settings: dict | None = None,
+                require_flyable: bool = False) -> xr.Dataset:
     """Build the energy-state table of a vehicle (the pipeline's product).
 
     Parameters
@@ -242,6 +406,10 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
         Show a progress bar (default: when stderr is a terminal).
     settings : dict, optional
         Numerical settings (:data:`~eclimb.pipeline.energy_state.DEFAULT_SETTINGS`).
+    require_flyable : bool
+        Refuse, before any work, an energy or mass grid of one node: the table could
+        not be flown (:class:`~eclimb.Guidance` refuses it). ``eclimb build`` sets it; a
+        one-column table for a study is built without.
 
     Returns
     -------
@@ -252,7 +420,9 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
     Raises
     ------
     ValueError
-        For bad options or grids (named in the message), or an unreachable scheduler.
+        For bad options or grids (named in the message; a default grid is named as the
+        vehicle's default), grids whose table would not fit in this machine's memory
+        (:func:`check_table_size`, before any work), or an unreachable scheduler.
     """
     import dask
 
@@ -267,29 +437,47 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
             raise ValueError(f"settings: unknown keys {unknown}; expected some of {sorted(DEFAULT_SETTINGS)}")
         s.update(settings)
     earth = _earth(flat_earth, latitude, azimuth, defaults)
-    atm = Atmosphere.us76()
-    pb = make_problem(v, objective=objective, omega_gamma=earth["omega_gamma"], flat_earth=earth["model"] == "flat",
-                      atmosphere=atm)
+    # the grids' specs, each as given or the vehicle's default (messages say which)
     m_spec = mass if mass is not None else grid_defaults["mass"]
     if m_spec is None:
         lo, hi = v.mass_range
         m_spec = f"{lo!r}:{hi!r}:5" if hi > lo else repr(lo)
-    masses, m_text = grid_from_spec(m_spec, "mass")
-    Ks, K_text = grid_from_spec(K if K is not None else grid_defaults["K"], "K")
+    K_spec = K if K is not None else grid_defaults["K"]
     e_spec = energy if energy is not None else grid_defaults["energy"]
-    check_inputs(v, np.array([1.0]), masses, Ks)
+    given = {"energy": energy is not None, "mass": mass is not None, "K": K is not None}
+    sizes = {"energy": _GENERIC_ENERGY_POINTS if e_spec is None else _grid_size(e_spec, "energy", given, v),
+             "mass": _grid_size(m_spec, "mass", given, v), "K": _grid_size(K_spec, "K", given, v)}
+    check_table_size(sizes, {"energy": e_spec, "mass": m_spec, "K": K_spec}, given, v)
+    masses, m_text = _grid(m_spec, "mass", given, v)
+    Ks, K_text = _grid(K_spec, "K", given, v)
+    lightest = np.array([v.mass_range[0]])
+    for name, text, m_check, K_check in (("mass", m_text, masses, np.zeros(1)), ("K", K_text, lightest, Ks)):
+        try:
+            check_inputs(v, np.ones(1), m_check, K_check)
+        except ValueError as exc:
+            raise ValueError(f"{_blame(name, text, given, v)}: {exc}") from None
+    if require_flyable:
+        for axis in _FLOWN_AXES:
+            if axis != "energy" or e_spec is not None:
+                _check_flyable(axis, sizes[axis], (e_spec if axis == "energy" else m_spec), given, v)
+    atm = Atmosphere.us76()
+    pb = make_problem(v, objective=objective, omega_gamma=earth["omega_gamma"], flat_earth=earth["model"] == "flat",
+                      atmosphere=atm)
     if e_spec is None:
         top = reachable_energy(pb, float(masses[0]))
         if top <= 0:
-            raise ValueError(f"vehicle {v.name!r} has no feasible speed at any energy at {masses[0]:g} kg")
-        e_spec = f"{min(500.0, top / 4)!r}:{top / 1.06!r}:200:log"
-    energies, e_text = grid_from_spec(e_spec, "energy")
+            raise ValueError(f"vehicle {v.name!r} has no feasible speed at any energy at {masses[0]:g} kg "
+                             f"({_blame('mass', m_text, given, v)})")
+        e_spec = f"{min(500.0, top / 4)!r}:{top / 1.06!r}:{_GENERIC_ENERGY_POINTS}:log"
+    energies, e_text = _grid(e_spec, "energy", given, v)
+    what = _blame("energy", e_text, given, v)
     if energies[0] <= 0:
-        raise ValueError(f"--energy {e_text!r}: energies must be > 0 m")
+        raise ValueError(f"{what}: energies must be > 0 m")
     top = reachable_energy(pb, float(masses[0]), float(Ks[0]), top=max(1.0e7, 2 * energies[-1]))
     if energies[-1] > top:
-        raise ValueError(f"--energy {e_text!r}: the grid reaches {energies[-1]:.6g} m, beyond what vehicle "
-                         f"{v.name!r} can reach (no feasible speed above about {top:.4g} m at {masses[0]:g} kg)")
+        raise ValueError(f"{what}: the grid reaches {energies[-1]:.6g} m, beyond what vehicle "
+                         f"{v.name!r} can reach (no feasible speed above about {top:.4g} m at {masses[0]:g} kg"
+                         f"{'' if given['mass'] else ', the lightest mass of its default mass grid'})")
     client = _client(scheduler)
     pb_d = dask.delayed(pb, pure=True, traverse=False)
     e_d = dask.delayed(energies, pure=True, traverse=False)
@@ -309,14 +497,12 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
     if client is None:
         if local_scheduler not in ("processes", "threads", "synchronous"):
             raise ValueError(f"local_scheduler={local_scheduler!r}: expected 'processes', 'threads' or 'synchronous'")
-        # fork where the platform has it: spawned workers would re-import the caller's
-        # __main__, which breaks scripts without an `if __name__ == "__main__"` guard
-        import multiprocessing
-
-        context = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-        with dask.config.set({"multiprocessing.context": context}), \
-                bar.dask_callback(("_grid_block", "_mass_column")):
-            results = dask.compute(*tasks, scheduler=local_scheduler)
+        with bar.dask_callback(("_grid_block", "_mass_column")):
+            if local_scheduler == "processes":
+                with _worker_pool() as pool:
+                    results = dask.compute(*tasks, scheduler="processes", pool=pool)
+            else:
+                results = dask.compute(*tasks, scheduler=local_scheduler)
     else:
         from distributed import as_completed
 
@@ -468,17 +654,53 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
     return ds
 
 
+def check_table_path(path: str | os.PathLike, option: str = "--out") -> Path:
+    """Refuse, before a build, a table path that cannot be written: not a ``.nc`` file, a
+    directory, or in a folder that does not exist or is not writable.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    path = Path(path)
+    shown = f"{option} {str(path)!r}" if option.startswith("-") else f"{option}={str(path)!r}"
+    if path.is_dir():
+        raise ValueError(f"{shown}: is a directory; expected a table file's path (such as {str(path / 'table.nc')!r})")
+    if path.suffix != ".nc":
+        raise ValueError(f"{shown}: expected a .nc file (a table is netCDF), got "
+                         f"{repr(path.suffix) if path.suffix else 'no'} suffix")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ValueError(f"{shown}: folder {str(folder)!r} does not exist")
+    # a probe, as the write will do it (permissions, a read-only file system, root's own rules)
+    prefix, suffix = temporary_name_pattern(path)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f"{prefix}probe.", suffix=suffix, dir=folder)
+    except OSError as exc:
+        raise ValueError(f"{shown}: folder {str(folder)!r} is not writable ({exc.strerror or exc})") from None
+    os.close(fd)
+    os.unlink(probe)
+    return path
+
+
 def write_table(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     """Write a table to netCDF (netCDF4, compressed) atomically.
 
     The file is written under a temporary name in the destination folder and renamed
     into place only when complete, so an interrupted write leaves no file that looks
-    like a table (at most a ``.*.tmp`` file, removed on ordinary errors).
+    like a table (at most a ``.*.tmp`` file, removed on ordinary errors). A temporary
+    file of an earlier write to the same path whose process is gone (one killed) is
+    removed first (:func:`~eclimb.runtime.atomic.remove_stale_temporaries`: the name
+    records the writer's host and pid; those of a live writer, or of another host, stay).
+
+    Raises
+    ------
+    ValueError
+        For a path :func:`check_table_path` refuses (not ``.nc``, a directory, a folder
+        that does not exist or is not writable).
     """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise ValueError(f"--out {str(path)!r}: folder {str(folder)!r} does not exist")
+    path = check_table_path(path, "path")
+    remove_stale_temporaries(path)
     encoding = table_encoding(ds)
     atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding))
     return path

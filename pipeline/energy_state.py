@@ -621,7 +621,8 @@ def energy_state(vehicle: Vehicle, E, m, K=0.0, objective: str = "fuel", omega_g
 
     Parameters
     ----------
-    vehicle : Vehicle
+    vehicle : Vehicle, str or path
+        A vehicle, a shipped vehicle's name or a vehicle file.
     E : array_like
         Energy height (Eq. 2). [m]
     m : array_like
@@ -637,7 +638,7 @@ def energy_state(vehicle: Vehicle, E, m, K=0.0, objective: str = "fuel", omega_g
     atmosphere : Atmosphere, optional
         Default US 1976.
     settings : dict, optional
-        Numerical settings, :data:`DEFAULT_SETTINGS` by default.
+        Numerical settings: changes to :data:`DEFAULT_SETTINGS` (an unknown key is an error).
 
     Returns
     -------
@@ -651,9 +652,27 @@ def energy_state(vehicle: Vehicle, E, m, K=0.0, objective: str = "fuel", omega_g
     Raises
     ------
     ValueError
-        For E ≤ 0, a mass outside the vehicle's range, K < 0 or bad options.
+        For E ≤ 0, a mass outside the vehicle's range, K < 0 or bad options (an unknown
+        settings key).
+    TypeError
+        For a ``vehicle`` or ``settings`` of the wrong kind.
     """
-    settings = dict(DEFAULT_SETTINGS if settings is None else settings)
+    import os
+
+    from eclimb.runtime.vehicle import load_vehicle
+
+    if isinstance(vehicle, (str, os.PathLike)):  # a shipped name or a file, as build_table takes
+        vehicle = load_vehicle(vehicle)
+    elif not isinstance(vehicle, Vehicle):
+        raise TypeError(f"vehicle={vehicle!r:.80}: expected a Vehicle (eclimb.load_vehicle), a vehicle file's path "
+                        f"or a shipped vehicle's name (got {type(vehicle).__name__})")
+    if settings is not None and not isinstance(settings, dict):
+        raise TypeError(f"settings={settings!r:.80}: expected a dict of some of {sorted(DEFAULT_SETTINGS)} "
+                        f"(got {type(settings).__name__})")
+    unknown = sorted(set(settings or ()) - set(DEFAULT_SETTINGS))
+    if unknown:
+        raise ValueError(f"settings: unknown keys {unknown}; expected some of {sorted(DEFAULT_SETTINGS)}")
+    settings = {**DEFAULT_SETTINGS, **(settings or {})}
     pb = make_problem(vehicle, objective=objective, omega_gamma=omega_gamma, flat_earth=flat_earth,
                       atmosphere=atmosphere)
     if any(isinstance(x, xr.DataArray) for x in (E, m, K)):

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["VEHICLE_DEFAULTS", "GENERIC_DEFAULTS", "parse_grid", "grid_from_spec"]
+__all__ = ["VEHICLE_DEFAULTS", "GENERIC_DEFAULTS", "parse_grid", "grid_from_spec", "grid_size"]
 
 #: Default build of each shipped vehicle. Energies in m, masses in kg, K in kg m-3.
 #: ``earth``: "flat", or (latitude, azimuth) in degrees for the spherical rotating Earth.
@@ -37,6 +37,46 @@ GENERIC_DEFAULTS = {"objective": "fuel", "earth": (0.0, 90.0), "energy": None, "
                     "quick": {"energy": None, "mass": None, "K": "0"}}
 
 
+_EXPECTED = "expected START:STOP:N, START:STOP:N:log or a comma-separated list of numbers"
+
+
+def _range_spec(spec, name: str) -> tuple[float, float, int, bool] | None:
+    """``START:STOP:N[:log]`` checked, as (start, stop, n, log); None for another form."""
+    if not isinstance(spec, str) or ":" not in spec:
+        return None
+    parts = spec.strip().split(":")
+    log = len(parts) == 4 and parts[3].strip().lower() == "log"
+    if len(parts) not in (3, 4) or (len(parts) == 4 and not log):
+        raise ValueError(f"--{name} {spec!r}: {_EXPECTED}")
+    try:
+        start, stop = float(parts[0]), float(parts[1])
+        n = int(parts[2])
+    except ValueError:
+        raise ValueError(f"--{name} {spec!r}: {_EXPECTED}") from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise ValueError(f"--{name} {spec!r}: START and STOP must be finite")
+    if n < 1:
+        raise ValueError(f"--{name} {spec!r}: N={n} must be at least 1 (the grid is empty)")
+    if n > 1 and stop <= start:
+        raise ValueError(f"--{name} {spec!r}: STOP must be greater than START (the grid is reversed or empty)")
+    if log and start <= 0:
+        raise ValueError(f"--{name} {spec!r}: a log grid needs START > 0")
+    return start, stop, n, log
+
+
+def grid_size(spec, name: str) -> int:
+    """The number of points of a grid spec, without making the grid (a ``START:STOP:N``
+    spec may ask for more points than memory holds: the build checks the size first).
+
+    Raises
+    ------
+    ValueError
+        As :func:`parse_grid`, for a malformed spec.
+    """
+    r = _range_spec(spec, name)
+    return r[2] if r is not None else int(parse_grid(spec, name).size)
+
+
 def parse_grid(spec: str | float | list, name: str) -> np.ndarray:
     """Turn a grid spec into a 1-D float array.
 
@@ -52,34 +92,15 @@ def parse_grid(spec: str | float | list, name: str) -> np.ndarray:
     ValueError
         Naming the option, the spec and what was expected.
     """
-    expected = "expected START:STOP:N, START:STOP:N:log or a comma-separated list of numbers"
+    r = _range_spec(spec, name)
+    if r is not None:
+        start, stop, n, log = r
+        return np.geomspace(start, stop, n) if log else np.linspace(start, stop, n)
     if isinstance(spec, str):
-        text = spec.strip()
-        if ":" in text:
-            parts = text.split(":")
-            log = len(parts) == 4 and parts[3].strip().lower() == "log"
-            if len(parts) not in (3, 4) or (len(parts) == 4 and not log):
-                raise ValueError(f"--{name} {spec!r}: {expected}")
-            try:
-                start, stop = float(parts[0]), float(parts[1])
-                n = int(parts[2])
-            except ValueError:
-                raise ValueError(f"--{name} {spec!r}: {expected}") from None
-            if not (math.isfinite(start) and math.isfinite(stop)):
-                raise ValueError(f"--{name} {spec!r}: START and STOP must be finite")
-            if n < 1:
-                raise ValueError(f"--{name} {spec!r}: N={n} must be at least 1 (the grid is empty)")
-            if n > 1 and stop <= start:
-                raise ValueError(f"--{name} {spec!r}: STOP must be greater than START (the grid is reversed or empty)")
-            if log:
-                if start <= 0:
-                    raise ValueError(f"--{name} {spec!r}: a log grid needs START > 0")
-                return np.geomspace(start, stop, n)
-            return np.linspace(start, stop, n)
         try:
-            values = [float(x) for x in text.split(",") if x.strip()]
+            values = [float(x) for x in spec.strip().split(",") if x.strip()]
         except ValueError:
-            raise ValueError(f"--{name} {spec!r}: {expected}") from None
+            raise ValueError(f"--{name} {spec!r}: {_EXPECTED}") from None
     else:
         values = list(np.atleast_1d(np.asarray(spec, dtype=np.float64)).ravel())
     arr = np.asarray(values, dtype=np.float64)

@@ -11,7 +11,6 @@ manoeuvre) and writes the result.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import os
 import warnings
@@ -27,7 +26,7 @@ from .constants import EARTH_RADIUS, G_STANDARD
 from .eom import OBJECTIVES
 from .guidance import GUIDE_VARIABLES, PHASES, STOP_REASONS, Guide, Params, energy_state_prediction, fly_segment
 from .mission import Mission, MissionError, default_mission, load_mission
-from .table import TableError, open_table
+from .table import TableError, check_table, open_table, recorded_vehicle_file
 from .vehicle import Vehicle, load_vehicle, shipped_vehicles
 from .vehicle_file import VehicleFileError, show_value
 
@@ -65,6 +64,10 @@ _BUFFER_ROWS = 4096
 #: Arrival-speed tolerance of the terminal zoom's start search (the end is met within
 #: 2 m/s, METHOD §8). [m s-1]
 _ZOOM_SPEED_TOLERANCE = 0.25
+
+#: How far from an energy or orbit end's energy a flight may stop and be "ok" (the last
+#: step lands on it within a millimetre or so); farther is "end_missed". [m]
+_END_ENERGY_TOLERANCE = 1.0
 
 
 class FlightSettings(dict):
@@ -113,16 +116,6 @@ def _file_sha256(table: xr.Dataset) -> str:
     return ""
 
 
-def _recorded_source(table: xr.Dataset) -> str | None:
-    """The vehicle file the table was built from (``build_config["vehicle_source"]``), or
-    None where the table does not record one."""
-    try:
-        source = json.loads(table.attrs["build_config"]).get("vehicle_source")
-    except (KeyError, TypeError, ValueError, AttributeError):
-        return None
-    return source if isinstance(source, str) and source else None
-
-
 def table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None = None) -> Vehicle:
     """The vehicle a table is flown with.
 
@@ -140,9 +133,12 @@ def table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None
     -------
     Vehicle
         ``vehicle`` if given; else the file the table was built from
-        (``build_config["vehicle_source"]``) where it still exists, loads, and is the
+        (``build_config["vehicle_source"]``) where it is an absolute path to a regular
+        ``.toml`` file (:func:`~eclimb.runtime.table.recorded_vehicle_file`: a table
+        names its vehicle, it never chooses a file to read) that loads and is the
         table's vehicle (its name and sha256); else the shipped vehicle of the table's
-        name (a different version of it is refused when flown).
+        name, loaded from eclimb's own folder (never a file of that name in the working
+        directory; a different version of it is refused when flown).
 
     Raises
     ------
@@ -163,14 +159,11 @@ def table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None
         raise TypeError(f"vehicle={show_value(vehicle)}: expected a Vehicle, a vehicle file's path or a shipped "
                         f"vehicle's name (got {type(vehicle).__name__})")
     name, sha = table.attrs["vehicle"], table.attrs["vehicle_sha256"]
-    source = _recorded_source(table)
-    if source is None:
-        why = "the table records no vehicle file (build_config has no vehicle_source)"
-    elif not Path(source).is_file():
-        why = f"the file it was built from, {source}, no longer exists"
-    else:
+    path, why = recorded_vehicle_file(table)
+    if path is not None:
+        source = str(path)
         try:
-            recorded = load_vehicle(Path(source))
+            recorded = load_vehicle(path)
         except VehicleFileError as exc:
             why = f"the file it was built from no longer loads ({exc})"
         else:
@@ -181,20 +174,29 @@ def table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None
             else:
                 why = (f"the file it was built from, {source}, is now vehicle {recorded.name!r} with sha256 "
                        f"{recorded.sha256[:16]}..., not the table's {sha[:16]}...")
-    if name in shipped_vehicles():
-        return load_vehicle(name)
+    if isinstance(name, str) and name in shipped_vehicles():
+        from importlib import resources
+
+        return load_vehicle(Path(str(resources.files("eclimb.runtime.vehicles").joinpath(f"{name}.toml"))))
     raise TableError(f"{table.attrs.get('path', '<table>')}: vehicle={name!r} is not a shipped vehicle, and {why}: "
                      f"pass its vehicle file (sha256 {sha[:16]}...) as vehicle= (eclimb fly/close: --vehicle)")
 
 
 def checked_table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None = None) -> Vehicle:
-    """:func:`table_vehicle`, refused (:class:`TableError`) unless its sha256 is the table's."""
+    """:func:`table_vehicle` of a table that passes :func:`~eclimb.runtime.table.check_table`
+    (once per Dataset), refused (:class:`TableError`) unless its sha256 is the table's."""
+    check_table(table)
     v = table_vehicle(table, vehicle)
     _check_sha256(table, v)
     return v
 
 
 def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
+    for name, value in (("n1", n1), ("n2", n2)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float, np.integer,
+                                                                                      np.floating))):
+            raise TypeError(f"{name}={show_value(value)}: expected a load factor (a number) or None "
+                            f"(got {type(value).__name__})")
     if n1 is None and n2 is None:
         return None
     if n1 is None or n2 is None:
@@ -326,7 +328,8 @@ class Guidance:
     """
 
     def __init__(self, table, vehicle: Vehicle | str | os.PathLike | None = None):
-        self.table = table if isinstance(table, xr.Dataset) else open_table(table)
+        # checked once (open_table, or check_table: remembered per Dataset), not per flight
+        self.table = check_table(table) if isinstance(table, xr.Dataset) else open_table(_table_argument(table))
         for axis, why in _FLOWN_AXES.items():
             n = self.table.sizes[axis]
             if n < 2:
@@ -385,6 +388,15 @@ class Guidance:
         return fly(self, mission, n1, n2, transitions=transitions, settings=settings)
 
 
+def _table_argument(table):
+    """``table`` if it is something :func:`~eclimb.open_table` takes (a path or a name),
+    else a one-line TypeError."""
+    if isinstance(table, (str, os.PathLike)):
+        return table
+    raise TypeError(f"table={show_value(table)}: expected a table file's path, a shipped vehicle's name, an "
+                    f"opened table (xarray.Dataset) or a Guidance (got {type(table).__name__})")
+
+
 def _guidance(table, vehicle) -> Guidance:
     """The Guidance of :func:`fly` and :func:`fly_batch`'s ``table`` and ``vehicle``."""
     if not isinstance(table, Guidance):
@@ -430,7 +442,8 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0, *,
     """
     from .guidance import guide_at
 
-    v = checked_table_vehicle(table, vehicle)
+    v = table_vehicle(table, vehicle)  # not checked_table_vehicle: the table is being built, not complete yet
+    _check_sha256(table, v)
     atm = Atmosphere.us76()
     flat = table.attrs["earth_model"] == "flat"
     shape = table["jump_E"].shape
@@ -534,6 +547,39 @@ def _check(table: xr.Dataset, mission: Mission, vehicle: Vehicle) -> None:
         only = " (the table's one K node: it flies that K only)" if Ks.size == 1 else ""
         raise MissionError(f"{src}: K_kg_m3={mission.K_kg_m3!r}: outside the table's K {Ks[0]:g}..{Ks[-1]:g} kg/m3"
                            f"{only}")
+    _check_energies(table, mission)
+
+
+def _end_fields(mission: Mission) -> str:
+    """The fields that fix a mission's end energy, as ``key=value`` (for messages)."""
+    e = mission.end
+    if e.kind == "energy":
+        return f"end.energy_m={e.energy_m!r}"
+    if e.kind == "orbit":
+        return f"end.orbit_altitude_m={e.orbit_altitude_m!r}"
+    speed = f"end.mach={e.mach!r}" if e.speed_m_s is None else f"end.speed_m_s={e.speed_m_s!r}"
+    return f"end.altitude_m={e.altitude_m!r}, {speed}"
+
+
+def _check_energies(table: xr.Dataset, mission: Mission) -> None:
+    """The start's and the end's energies within the table's energy axis, give or take
+    its edge cells: farther out the guidance has nothing to follow, and a flight would
+    stop anywhere (issue 17). Within one cell past an edge the guidance holds the edge
+    node (flagged ``out_of_table``), as an orbit end does for a launch latitude other
+    than the table's."""
+    src = mission.source
+    energy = table["energy"].values
+    lo, hi = float(energy[0]), float(energy[-1])
+    lo_ok, hi_ok = lo - float(energy[1] - energy[0]), hi + float(energy[-1] - energy[-2])
+    why = f"is outside the table's energies {lo:g}..{hi:g} m (by more than one energy cell)"
+    E0 = mission.start_energy()
+    if not (lo_ok <= E0 <= hi_ok):
+        s = mission.start
+        raise MissionError(f"{src}: start.altitude_m={s.altitude_m!r}, start.speed_m_s={s.speed_m_s!r}: start energy "
+                           f"{E0:.7g} m {why}")
+    E1 = mission.end_energy()
+    if not (lo_ok <= E1 <= hi_ok):
+        raise MissionError(f"{src}: {_end_fields(mission)}: end energy {E1:.7g} m {why}")
 
 
 # --------------------------------------------------------------------------------------
@@ -580,9 +626,12 @@ def fly(table, mission=None, n1: float | None = None, n2: float | None = None, *
     Raises
     ------
     MissionError, TableError, ValueError
-        For a mission that does not fit the table (vehicle, Earth model, mass, K), a
-        table built for another vehicle (or ``vehicle`` not the table's), a table whose
-        vehicle is not found, a table with one energy or mass node, or bad options.
+        For a mission that does not fit the table (vehicle, Earth model, mass, K, a
+        start or end energy outside the table's energies), a table built for another
+        vehicle (or ``vehicle`` not the table's), a table whose vehicle is not found, a
+        table with one energy or mass node, or bad options.
+    TypeError
+        For an argument of the wrong kind (``table``, ``n1``, ``n2``, ``settings``).
     """
     gd = _guidance(table, vehicle)
     job = _prepare(gd, mission, n1, n2, transitions, settings)
@@ -609,6 +658,9 @@ def _prepare(gd: "Guidance", mission, n1, n2, transitions, settings) -> _Job:
     _check(table, mission, vehicle)
     if transitions not in TRANSITION_MODES:
         raise ValueError(f"transitions={transitions!r}; expected one of {', '.join(TRANSITION_MODES)}")
+    if settings is not None and not isinstance(settings, dict):
+        raise TypeError(f"settings={show_value(settings)}: expected a dict of FlightSettings "
+                        f"(got {type(settings).__name__})")
     s = FlightSettings(**(settings or {}))
     pair = _pair_index(table, n1, n2)
     # a pair given flies wherever it can (the table's comparison is of its best pair)
@@ -782,6 +834,8 @@ def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
             attrs["status"] = "end_missed"
     else:
         attrs["end_error_energy"] = float(last[8] - E_end)
+        if status == "ok" and not abs(attrs["end_error_energy"]) <= _END_ENERGY_TOLERANCE:
+            attrs["status"] = "end_missed"  # the kernel stopped, but not at the end energy
     if end.kind == "orbit":
         attrs["insertion_altitude_remaining"] = float(end.orbit_altitude_m - last[1])
         attrs["insertion_speed_remaining"] = float(mission.end_speed(atm) - last[2])
@@ -820,6 +874,20 @@ def _dataset(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
                       attrs=_summary(job, rec, status, oot, E_end, es))
 
 
+def _mission_list(missions) -> list:
+    """``fly_batch``'s missions as a list; one mission (a path, a dict or a Mission),
+    which iterating would take apart, or something not iterable is a TypeError."""
+    one = isinstance(missions, (str, bytes, os.PathLike, dict, Mission))
+    if not one:
+        try:
+            return list(missions)
+        except TypeError:
+            pass
+    what = "one mission" if one else "not iterable"
+    raise TypeError(f"missions={show_value(missions)}: expected a list (an iterable) of missions, got "
+                    f"{type(missions).__name__} ({what}; fly one mission with fly(), or pass [mission])")
+
+
 def fly_batch(table, missions: Iterable, n1: float | None = None, n2: float | None = None, *,
               transitions: str = "auto", settings: dict | None = None, workers: int | None = None,
               vehicle: Vehicle | str | os.PathLike | None = None) -> xr.Dataset:
@@ -846,6 +914,7 @@ def fly_batch(table, missions: Iterable, n1: float | None = None, n2: float | No
     """
     from concurrent.futures import ThreadPoolExecutor
 
+    missions = _mission_list(missions)
     gd = _guidance(table, vehicle)
     jobs, errors = [], []
     for m in missions:

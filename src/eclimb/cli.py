@@ -105,24 +105,72 @@ def cmd_vehicle_show(args: argparse.Namespace) -> int:
     return 0
 
 
+class Terminated(BaseException):
+    """SIGTERM received during a build (raised in the main thread, so that the build's
+    worker processes and temporary file are cleaned up on the way out)."""
+
+
+class _terminate_as_exception:
+    """While a build runs, SIGTERM raises :class:`Terminated` (in the main thread only;
+    elsewhere nothing changes). The previous handler comes back afterwards."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self.previous = None
+        if threading.current_thread() is threading.main_thread():
+            def handler(signum, frame):
+                raise Terminated()
+
+            self.previous = signal.signal(signal.SIGTERM, handler)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.previous is not None:
+            signal.signal(signal.SIGTERM, self.previous)
+        return False
+
+
 def cmd_build(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from eclimb.pipeline.build import build_table, write_table
+    from eclimb.pipeline.build import build_table, check_table_path, write_table
 
-    out = Path(args.out) if args.out else Path(f"{Path(args.vehicle).stem}.nc")
-    if not (out.parent if str(out.parent) else Path(".")).is_dir():
-        raise ValueError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
-    ds = build_table(args.vehicle, objective=args.objective, energy=args.energy, mass=args.mass, K=args.K,
-                     flat_earth=True if args.flat_earth else None, latitude=args.latitude, azimuth=args.azimuth,
-                     quick=args.quick, scheduler=args.scheduler, local_scheduler=args.local_scheduler,
-                     progress=False if args.quiet else None)
-    ds.attrs["history"] += f"; command: eclimb {' '.join(args.argv)}"
-    write_table(ds, out)
+    # the output is checked before the build, which takes minutes: .nc, not a directory,
+    # in a folder that exists and is writable
+    out = check_table_path(Path(args.out) if args.out else Path(f"{Path(args.vehicle).stem}.nc"))
+    with _terminate_as_exception():
+        ds = build_table(args.vehicle, objective=args.objective, energy=args.energy, mass=args.mass, K=args.K,
+                         flat_earth=True if args.flat_earth else None, latitude=args.latitude,
+                         azimuth=args.azimuth, quick=args.quick, scheduler=args.scheduler,
+                         local_scheduler=args.local_scheduler, progress=False if args.quiet else None,
+                         require_flyable=True)
+        ds.attrs["history"] += f"; command: eclimb {' '.join(args.argv)}"
+        write_table(ds, out)
     if not args.quiet:
         print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB): {ds.sizes['energy']} energies x "
               f"{ds.sizes['mass']} masses x {ds.sizes['K']} K, {int(ds.jump_count.max())} jumps at most per column")
     return 0
+
+
+def _printable(text) -> str:
+    """Text from a table as info prints it: control and formatting characters (escape
+    sequences, newlines, carriage returns, bidirectional overrides, line separators)
+    shown escaped as repr shows them (``\\x1b``, ``\\n``, ``\\u202e``), so that a table
+    can neither clear the screen nor forge lines; other characters as they are."""
+    import unicodedata
+
+    out = []
+    for c in str(text):
+        if unicodedata.category(c)[0] in "CZ" and c != " ":  # Cc Cf Cs Co Cn, Zl Zp Zs (but the space)
+            r = repr(c)[1:-1]
+            out.append(r if r.startswith("\\") else f"\\u{ord(c):04x}")
+        else:
+            out.append(c)
+    return "".join(out)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
@@ -130,23 +178,32 @@ def cmd_info(args: argparse.Namespace) -> int:
 
     from eclimb.runtime.table import open_table
 
-    ds = open_table(args.table)
+    ds = open_table(args.table)  # checked: the attributes read below have their types and values
     cfg = json.loads(ds.attrs["build_config"])
+    a = ds.attrs
     e, m, k = ds["energy"].values, ds["mass"].values, ds["K"].values
-    earth = cfg["earth"]
-    where = ("flat Earth" if earth["model"] == "flat" else
-             f"spherical rotating Earth, launch latitude {earth['latitude_deg']:g} deg, azimuth {earth['azimuth_deg']:g} deg"
-             f" (Omega_gamma {earth['omega_gamma']:.6g} rad/s)")
+    text = _printable
+
+    def number(value, fmt):
+        return "?" if value is None else format(value, fmt)
+
+    if a["earth_model"] == "flat":  # the attributes a flight reads (open_table checked build_config agrees)
+        where = "flat Earth"
+    else:
+        earth = cfg.get("earth") if isinstance(cfg.get("earth"), dict) else {}
+        lat, az = a.get("latitude_deg", earth.get("latitude_deg")), a.get("azimuth_deg", earth.get("azimuth_deg"))
+        where = (f"spherical rotating Earth, launch latitude {number(lat, 'g')} deg, azimuth {number(az, 'g')} deg"
+                 f" (Omega_gamma {float(a['omega_gamma']):.6g} rad/s)")
     lines = [
-        f"table       {ds.attrs['path']}",
-        f"vehicle     {ds.attrs['vehicle']} (sha256 {ds.attrs['vehicle_sha256'][:16]}...)",
-        f"objective   {ds.attrs['objective']}",
+        f"table       {text(a['path'])}",
+        f"vehicle     {text(a['vehicle'])} (sha256 {text(a['vehicle_sha256'][:16])}...)",
+        f"objective   {text(a['objective'])}",
         f"earth       {where}",
-        f"built       {ds.attrs.get('history', '')}",
-        f"energy      {e[0]:.6g} .. {e[-1]:.6g} m, {e.size} points ({cfg['energy']})",
-        f"mass        {m[0]:.6g} .. {m[-1]:.6g} kg, {m.size} points ({cfg['mass']})",
-        f"K           {k[0]:.6g} .. {k[-1]:.6g} kg/m^3, {k.size} points ({cfg['K']})",
-        f"valid       {100 * float(ds.valid.sel(branch=0).mean()):.1f} % of (energy, mass, K) have a feasible optimum",
+        f"built       {text(a.get('history', ''))}",
+        f"energy      {e[0]:.6g} .. {e[-1]:.6g} m, {e.size} points ({text(cfg.get('energy', '?'))})",
+        f"mass        {m[0]:.6g} .. {m[-1]:.6g} kg, {m.size} points ({text(cfg.get('mass', '?'))})",
+        f"K           {k[0]:.6g} .. {k[-1]:.6g} kg/m^3, {k.size} points ({text(cfg.get('K', '?'))})",
+        f"valid       {100 * float(ds.valid.isel(branch=0).mean()):.1f} % of (energy, mass, K) have a feasible optimum",
         "jumps at K = {:g} (E bar, h1 -> h2, kind):".format(k[0]),
     ]
     kinds = {1: "dive", 2: "climb"}
@@ -161,7 +218,7 @@ def cmd_info(args: argparse.Namespace) -> int:
                  f"{ds.jump_h2.values[i, j, 0] / 1e3:.3g} km {kinds.get(int(ds.jump_kind.values[i, j, 0]), '?')}"
                  f"{best(i)}" for i in slots]
         lines.append(f"  {mass:>10.6g} kg  " + ("; ".join(items) if items else "none"))
-    lines.append(f"settings    {json.dumps(cfg['settings'], sort_keys=True)}")
+    lines.append(f"settings    {text(json.dumps(cfg.get('settings', {}), sort_keys=True))}")
     print("\n".join(lines))
     return 0
 
@@ -388,6 +445,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"eclimb: error: {exc}", file=sys.stderr)
         return 2
+    except MemoryError:
+        if args.debug:
+            raise
+        print(f"eclimb: error: out of memory in eclimb {args.command}: use smaller inputs (coarser grids)",
+              file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:  # Ctrl-C: what was running has cleaned up on the way here
+        if args.debug:
+            raise
+        print("eclimb: interrupted", file=sys.stderr)
+        return 130
+    except Terminated:
+        if args.debug:
+            raise
+        print("eclimb: terminated (SIGTERM)", file=sys.stderr)
+        return 128 + 15
 
 
 if __name__ == "__main__":

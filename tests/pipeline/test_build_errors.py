@@ -49,6 +49,23 @@ BAD_BUILDS = {
     "latitude beyond the pole": (["f4", "--latitude", "95"], "latitude=95.0 deg: expected a number from -90 to 90"),
     "flat Earth with latitude": (["f4", "--flat-earth", "--latitude", "10"],
                                  "--flat-earth cannot be combined with --latitude"),
+    # issue 17: grids that cannot be held, or a table that could not be flown
+    "grid too large to hold": (["f4", "--energy", "500:30000:1000000000"],
+                               "--energy '500:30000:1000000000' x default --mass '13000:28000:3' x default --K '0': "
+                               "1000000000 x 3 x 1 = 3e+09 (energy, mass, K) nodes, a table of 592.3 GiB"),
+    "mass grid too large to hold": (["f4", "--energy", "6000:9000:3", "--mass", "13000:28000:2000000000"],
+                                    "= 6e+09 (energy, mass, K) nodes, a table of 1185 GiB"),
+    "one energy": (["f4", "--energy", "12000"],
+                   "--energy '12000': axis 'energy' has 1 node (12000 m); expected at least 2 to fly "
+                   "(a flight changes its energy)"),
+    "one energy of a range": (["f4", "--energy", "6000:9000:1"], "--energy '6000:9000:1': axis 'energy' has 1 node"),
+    "one mass": (["f4", "--energy", "6000:9000:3", "--mass", "19030"],
+                 "--mass '19030': axis 'mass' has 1 node (19030 kg); expected at least 2 to fly (a flight burns fuel)"),
+    "mass out of range names --mass": (["f4", "--mass", "13000,99000"], "--mass '13000,99000': m=99000.0 kg is outside"),
+    "default energy beyond the given masses": (
+        ["f4", "--mass", "27000,28000"],
+        "the default energy grid of vehicle 'f4', '500:30000:60' (set --energy to choose another): the grid reaches "
+        "30000 m, beyond what vehicle 'f4' can reach"),
 }
 
 
@@ -149,3 +166,108 @@ def test_open_table_names_a_missing_variable(tmp_path, small_table):
     small_table.drop_vars("jump_E").to_netcdf(path)
     with pytest.raises(eclimb.TableError, match="variable 'jump_E' is missing"):
         eclimb.open_table(path)
+
+
+# --------------------------------------------------------------------------------------
+# Issue 17: the defaults blamed as defaults, the memory cap, --out checked first
+
+
+def _narrow_f4(tmp_path):
+    """A modified copy of the shipped f4 (the same name, so the f4 default grids) whose
+    mass range ends at 22 t: the default mass grid (to 28 t) does not fit it."""
+    src = eclimb.load_vehicle("f4").source
+    text = open(src, encoding="utf-8").read()
+    old = 'maximum = { value = 28000.0'
+    assert text.count(old) == 1
+    path = tmp_path / "narrow" / "f4.toml"
+    path.parent.mkdir()
+    path.write_text(text.replace(old, 'maximum = { value = 22000.0'), encoding="utf-8")
+    return path
+
+
+def test_a_default_grid_is_blamed_as_the_vehicles_default(tmp_path, capsys):
+    vehicle = _narrow_f4(tmp_path)
+    out = tmp_path / "out"
+    out.mkdir()
+    assert main(["build", str(vehicle), "--quick", "--energy", "6000:9000:3", "--out", str(out / "t.nc")]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert line == ("eclimb: error: the default mass grid of vehicle 'f4', '13000:28000:3' (set --mass to choose "
+                    "another): m=28000.0 kg is outside the mass range of vehicle 'f4': expected 13000 to 22000 kg")
+    assert "--mass '" not in line
+    assert os.listdir(out) == []
+
+
+def test_the_memory_cap_follows_the_machine(tmp_path, capsys, monkeypatch):
+    """A grid that fits a large machine is refused on a small one, before any work."""
+    import eclimb.pipeline.build as build
+
+    monkeypatch.setattr(build, "memory_bytes", lambda: 2**30)  # a 1 GiB machine
+    monkeypatch.setattr(build, "reachable_energy", lambda *a, **k: pytest.fail("work started"))
+    n = (2**30 // build.BUILD_MEMORY_FACTOR) // build.TABLE_BYTES_PER_NODE // 3 + 1  # just over, with 3 masses
+    argv = ["build", "f4", "--quick", "--energy", f"500:30000:{n}", "--out", str(tmp_path / "t.nc")]
+    assert main(argv) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    assert f"{n} x 3 x 1 = " in line and "expected at most 0.25 GiB of table on this machine (1 GiB of memory)" in line
+    with pytest.raises(ValueError, match=r"use coarser grids"):
+        eclimb.build_table("f4", quick=True, energy=f"500:30000:{n}")
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("name, message", [
+    ("t.txt", "--out '{out}': expected a .nc file (a table is netCDF), got '.txt' suffix"),
+    ("table", "--out '{out}': expected a .nc file (a table is netCDF), got no suffix"),
+    ("t.nc.tmp", "got '.tmp' suffix"),
+])
+def test_out_must_be_a_nc_file(tmp_path, capsys, monkeypatch, name, message):
+    import eclimb.pipeline.build as build
+
+    monkeypatch.setattr(build, "default_build", lambda v: pytest.fail("the build started"))
+    out = tmp_path / name
+    assert main(["build", "f4", "--quick", "--out", str(out)]) == 2
+    assert message.format(out=out) in _one_error_line(capsys.readouterr().err)
+    assert os.listdir(tmp_path) == []
+
+
+def test_out_that_is_a_directory(tmp_path, capsys, monkeypatch):
+    import eclimb.pipeline.build as build
+
+    monkeypatch.setattr(build, "default_build", lambda v: pytest.fail("the build started"))
+    folder = tmp_path / "tables.nc"
+    folder.mkdir()
+    for out in (folder, tmp_path):
+        assert main(["build", "f4", "--quick", "--out", str(out)]) == 2
+        assert f"--out {str(out)!r}: is a directory; expected a table file's path" in \
+            _one_error_line(capsys.readouterr().err)
+    assert os.listdir(folder) == []
+
+
+def test_out_in_a_folder_that_cannot_be_written(tmp_path, capsys, monkeypatch):
+    import eclimb.pipeline.build as build
+
+    monkeypatch.setattr(build, "default_build", lambda v: pytest.fail("the build started"))
+    ro = tmp_path / "read_only"
+    ro.mkdir()
+    ro.chmod(0o555)
+    try:
+        writable = os.access(ro, os.W_OK)  # root writes anyway: then the probe is made to fail
+        if writable:
+            def refuse(*args, **kwargs):
+                raise PermissionError(13, "Permission denied")
+
+            monkeypatch.setattr(build.tempfile, "mkstemp", refuse)
+        out = ro / "t.nc"
+        assert main(["build", "f4", "--quick", "--out", str(out)]) == 2
+        line = _one_error_line(capsys.readouterr().err)
+        assert line == f"eclimb: error: --out {str(out)!r}: folder {str(ro)!r} is not writable (Permission denied)"
+        assert os.listdir(ro) == []
+    finally:
+        ro.chmod(0o755)
+
+
+def test_write_table_checks_its_path(tmp_path):
+    table = eclimb.open_table("f4")
+    with pytest.raises(ValueError, match=r"^path='.*t\.txt': expected a \.nc file"):
+        eclimb.write_table(table, tmp_path / "t.txt")
+    with pytest.raises(ValueError, match=r"^path='.*': is a directory"):
+        eclimb.write_table(table, tmp_path)
+    assert os.listdir(tmp_path) == []
