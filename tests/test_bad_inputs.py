@@ -20,6 +20,7 @@ binary file is committed.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import shlex
@@ -84,6 +85,13 @@ def refuse_to_start(monkeypatch):
     monkeypatch.setattr(flight, "_record", refuse)
 
 
+@functools.lru_cache(maxsize=1)
+def _source_table(src: Path) -> xr.Dataset:
+    """The shipped table the cases are made from, read once (each case copies it)."""
+    with xr.open_dataset(src) as f:
+        return f.load()
+
+
 def _make_table(spec: dict, src: Path, path: Path) -> None:
     """One generated table case (the `make` methods listed in the manifest's header)."""
     how = spec["how"]
@@ -97,8 +105,7 @@ def _make_table(spec: dict, src: Path, path: Path) -> None:
     if how == "directory":
         path.mkdir()
         return
-    with xr.open_dataset(src) as f:
-        ds = f.load()
+    ds = _source_table(src).copy(deep=True)
     if how == "drop":
         ds = ds.drop_vars(spec["variable"])
     elif how == "drop_attr":
@@ -116,6 +123,25 @@ def _make_table(spec: dict, src: Path, path: Path) -> None:
         values = da.values.copy()
         values[node] = spec["value"]
         ds[spec["variable"]] = (da.dims, values, da.attrs)
+    elif how == "reverse":  # the coordinate's values in reverse order, the data as it was
+        ds = ds.assign_coords({spec["axis"]: ds[spec["axis"]].values[::-1].copy()})
+    elif how == "transpose":
+        ds[spec["variable"]] = ds[spec["variable"]].transpose(*spec["dims"])
+    elif how == "fill":  # every value of each variable
+        for name in ([spec["variable"]] if isinstance(spec["variable"], str) else spec["variable"]):
+            ds[name] = ds[name].copy(data=np.full(ds[name].shape, spec["value"], dtype=ds[name].dtype))
+    elif how == "rename_dim":
+        ds = ds.rename_dims({spec["dim"]: spec["to"]})
+    elif how == "set_config":  # build_config (JSON) with `key` (dotted: earth.model) set to `value`
+        import json
+
+        config = json.loads(ds.attrs["build_config"])
+        *outer, last = spec["key"].split(".")
+        node = config
+        for key in outer:
+            node = node[key]
+        node[last] = spec["value"]
+        ds.attrs["build_config"] = json.dumps(config, sort_keys=True)
     else:
         raise ValueError(f"cases.toml: unknown make method {how!r}")
     ds.to_netcdf(path)

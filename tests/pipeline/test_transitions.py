@@ -223,8 +223,10 @@ def test_a_climb_transition_flies_n1_above_one_then_n2_below():
     shipped = table.transition_status.values[10, :, :, j, k]
     assert (shipped == TRANSITION_STATUS.index("dynamic_pressure_limit")).any()
     lifted = pb._replace(model=pb.model._replace(q_max=np.inf))
-    Ks = table.K.values
-    r = mass_transitions(lifted, table.energy.values, vals, jumps, Ks, float(table.mass[j]))
+    # the jumps of this K column only (each flies against its own column's neighbours)
+    jumps = type(jumps)(*(field[jumps.column == k] for field in jumps))
+    sel = np.flatnonzero((jumps.kind == 2) & (jumps.E < 1e5))
+    r = mass_transitions(lifted, table.energy.values, vals, jumps, table.K.values, float(table.mass[j]))
     i = int(sel[np.argmin(np.abs(jumps.E[sel] - slot_E))])
     ok = r["status"][i] == 0
     assert ok.sum() >= 3
