@@ -503,6 +503,17 @@ def _illinois_s(model: VehicleModel, mach: float, q_s: float, t_a0: float, t_a1:
 
 
 @_kernel
+def _alpha_scan_s(model: VehicleModel, scan_step: float) -> tuple:
+    """Points and spacing of the scan of [α_min, α_max] that brackets an α root: spacing
+    at most ``scan_step`` [rad], at least 3 points, the k-th at α_min + k·step (the last
+    at α_max), as ``np.linspace``."""
+    points = int(math.ceil((model.alpha_max - model.alpha_min) / scan_step)) + 1
+    if points < 3:
+        points = 3
+    return points, (model.alpha_max - model.alpha_min) / (points - 1)
+
+
+@_kernel
 def alpha_for_load_factor_s(model: VehicleModel, atm_table: AtmosphereTable, h: float, V: float, m: float,
                             pi_a: float, pi_r: float, n: float, radius: float, flat_earth: bool) -> tuple:
     """Angle of attack at which the load factor (L + T_γ)/(m g) equals ``n``.
@@ -549,11 +560,7 @@ def alpha_for_load_factor_s(model: VehicleModel, atm_table: AtmosphereTable, h: 
     mach, q_s, t_a0, t_a1, t_r, need = normal_terms_s(model, atm_table, h, V, m, pi_a, pi_r, n, radius, flat_earth)
     a0 = model.alpha_min
     a1 = model.alpha_max
-
-    points = int(math.ceil((a1 - a0) / ALPHA_SCAN_STEP)) + 1
-    if points < 3:
-        points = 3
-    step = (a1 - a0) / (points - 1)
+    points, step = _alpha_scan_s(model, ALPHA_SCAN_STEP)
     f_first = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, a0)
     if f_first == 0.0:
         return a0, True
@@ -611,10 +618,7 @@ def lowest_alpha_root_s(model: VehicleModel, mach: float, q_s: float, t_a0: floa
     """
     a0 = model.alpha_min
     a1 = model.alpha_max
-    points = int(math.ceil((a1 - a0) / scan_step)) + 1
-    if points < 3:
-        points = 3
-    step = (a1 - a0) / (points - 1)
+    points, step = _alpha_scan_s(model, scan_step)
     prev_a = a0
     prev_f = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, a0)
     if prev_f == 0.0:
