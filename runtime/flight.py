@@ -562,23 +562,20 @@ def _end_fields(mission: Mission) -> str:
 
 
 def _check_energies(table: xr.Dataset, mission: Mission) -> None:
-    """The start's and the end's energies within the table's energy axis, give or take
-    its edge cells: farther out the guidance has nothing to follow, and a flight would
-    stop anywhere (issue 17). Within one cell past an edge the guidance holds the edge
-    node (flagged ``out_of_table``), as an orbit end does for a launch latitude other
-    than the table's."""
+    """The start's and the end's energies within the table's energy axis: outside it the
+    guidance has nothing to follow, and a flight would stop anywhere (issue 17: a start
+    above the table once flew to a false "ok")."""
     src = mission.source
     energy = table["energy"].values
     lo, hi = float(energy[0]), float(energy[-1])
-    lo_ok, hi_ok = lo - float(energy[1] - energy[0]), hi + float(energy[-1] - energy[-2])
-    why = f"is outside the table's energies {lo:g}..{hi:g} m (by more than one energy cell)"
+    why = f"is outside the table's energies {lo:g}..{hi:g} m; expected a mission inside it (or a table built to cover it)"
     E0 = mission.start_energy()
-    if not (lo_ok <= E0 <= hi_ok):
+    if not (lo <= E0 <= hi):
         s = mission.start
         raise MissionError(f"{src}: start.altitude_m={s.altitude_m!r}, start.speed_m_s={s.speed_m_s!r}: start energy "
                            f"{E0:.7g} m {why}")
     E1 = mission.end_energy()
-    if not (lo_ok <= E1 <= hi_ok):
+    if not (lo <= E1 <= hi):
         raise MissionError(f"{src}: {_end_fields(mission)}: end energy {E1:.7g} m {why}")
 
 

@@ -352,7 +352,9 @@ def test_mission_for_an_unknown_vehicle_names_the_mission(gd_f4, mission_f4):
 
 
 def test_omega_gamma_mismatch_warns_and_flies(gd_ssto, mission_ssto):
-    mission = _with_start(mission_ssto, latitude_deg=30.0)
+    # 15 deg north: the orbit's energy relative to the slower ground (2.881e6 m) is still
+    # inside the table (to 2.9e6 m); from 30 deg (2.916e6 m) the mission is refused
+    mission = _with_start(mission_ssto, latitude_deg=15.0)
     with pytest.warns(UserWarning, match="Omega_gamma"):
         ds = eclimb.fly(gd_ssto, mission)
     assert ds.attrs["status"] == "ok"

@@ -38,7 +38,7 @@ OUTSIDE = {
                          "start.altitude_m=29000.0, start.speed_m_s=150.0", "start energy 30147.18 m is outside"),
     "start below": (lambda: _start(F4, altitude_m=150.0, speed_m_s=50.0),
                     "start.altitude_m=150.0, start.speed_m_s=50.0", "start energy 277.4645 m is outside the table's "
-                    "energies 500..30000 m (by more than one energy cell)"),
+                    "energies 500..30000 m; expected a mission inside it"),
     "energy end above": (lambda: F4.replace(end=End("energy", energy_m=30200.0)), "end.energy_m=30200.0",
                          "end energy 30200 m is outside the table's energies 500..30000 m"),
     "point end above": (lambda: F4.replace(end=End("point", altitude_m=25000.0, speed_m_s=520.0)),
@@ -65,16 +65,29 @@ def test_an_orbit_above_the_table_is_refused(monkeypatch):
         eclimb.fly("ssto", mission)
 
 
-def test_within_one_cell_of_the_edges_flies(gd_f4):
-    """Up to one energy cell past the table's edges the guidance holds the edge node
-    (flagged out_of_table): flown, not refused (as the ssto's orbit from another latitude)."""
+def test_an_orbit_from_a_higher_latitude_can_leave_the_table(monkeypatch):
+    """The orbit's energy is relative to the rotating ground: from 30 deg north it is
+    2.916e6 m, above the shipped ssto table's 2.9e6 m, so that mission is refused."""
+    monkeypatch.setattr(flight, "_record", lambda job: pytest.fail("flown"))
+    mission = _start(eclimb.default_mission("ssto"), latitude_deg=30.0)
+    with pytest.raises(eclimb.MissionError, match=r"end\.orbit_altitude_m=100000\.0: end energy 2916415 m is outside"):
+        with pytest.warns(UserWarning, match="Omega_gamma"):  # the other latitude is said first
+            eclimb.fly("ssto", mission)
+
+
+def test_just_past_the_edges_is_refused_and_on_them_flies(gd_f4, monkeypatch):
+    """A tenth of a cell past either edge is outside the table: refused. On the top node
+    the flight ends exactly there, ok."""
     e = gd_f4.table.energy.values
-    beyond_top = float(e[-1] + 0.9 * (e[-1] - e[-2]))
-    a = eclimb.fly(gd_f4, F4.replace(end=End("energy", energy_m=beyond_top))).attrs
-    assert a["status"] == "ok" and abs(a["end_error_energy"]) < 0.01 and a["out_of_table"] == 1
+    on_top = eclimb.fly(gd_f4, F4.replace(end=End("energy", energy_m=float(e[-1])))).attrs
+    assert on_top["status"] == "ok" and abs(on_top["end_error_energy"]) < 0.01
+    monkeypatch.setattr(flight, "_record", lambda job: pytest.fail("flown"))
+    beyond_top = float(e[-1] + 0.1 * (e[-1] - e[-2]))
     below = _start(F4, altitude_m=150.0, speed_m_s=80.0)  # E = 476 m, the table from 500 m
-    assert below.start_energy() > e[0] - (e[1] - e[0])
-    assert eclimb.fly(gd_f4, below).attrs["status"] in ("ok", "end_missed", "terminal_unreachable")
+    assert e[0] - (e[1] - e[0]) < below.start_energy() < e[0]
+    for mission in (F4.replace(end=End("energy", energy_m=beyond_top)), below):
+        with pytest.raises(eclimb.MissionError, match="is outside the table's energies 500..30000 m"):
+            eclimb.fly(gd_f4, mission)
 
 
 def test_fly_batch_carries_the_refusal(gd_f4):
