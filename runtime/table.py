@@ -28,7 +28,7 @@ import numpy as np
 import xarray as xr
 
 from .eom import OBJECTIVES
-from .vehicle_file import show_value
+from .vehicle_file import show_value, special_file_kind
 
 __all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "check_table", "lookup",
            "table_encoding", "recorded_vehicle_file"]
@@ -122,6 +122,9 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
         p = shipped
     if p.is_dir():
         raise TableError(f"{p}: is a directory, not a table file")
+    kind = special_file_kind(p)
+    if kind is not None:  # never opened: a FIFO would block, a device never end
+        raise TableError(f"{p}: is {kind}, not a regular file; expected a table file (netCDF)")
     if not p.is_file():
         raise TableError(f"{p}: no such table file")
     try:

@@ -53,6 +53,18 @@ _FILE_TYPES = ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pip
                (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
 
 
+def special_file_kind(path: str | os.PathLike) -> str | None:
+    """What ``path`` is when it exists and is not a regular file ("a FIFO (named pipe)",
+    "a character device", ...), else None (a regular file, or nothing there)."""
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return None
+    if stat.S_ISREG(mode):
+        return None
+    return next((name for test, name in _FILE_TYPES if test(mode)), "not a regular file")
+
+
 def _cap_text(cap: int) -> str:
     return f"{cap // (1 << 20)} MiB" if cap % (1 << 20) == 0 else f"{cap} bytes"
 

@@ -454,7 +454,8 @@ def test_cli_refuses_fifos_and_devices_at_once(tmp_path):
     fifo = tmp_path / "pipe.toml"
     os.mkfifo(fifo)
     runs = [["fly", "f4", "--mission", str(fifo)], ["close", "ssto", "--sizing", str(fifo)],
-            ["vehicle", "show", str(fifo)], ["fly", "f4", "--mission", "/dev/zero"]]
+            ["vehicle", "show", str(fifo)], ["fly", "f4", "--mission", "/dev/zero"], ["info", str(fifo)],
+            ["fly", "/dev/zero"]]
     script = ("import sys\nfrom eclimb import cli\n"
               f"for argv in {runs!r}:\n"
               "    print(cli.main(argv), flush=True)\n"
@@ -466,5 +467,8 @@ def test_cli_refuses_fifos_and_devices_at_once(tmp_path):
                 f"{fifo}: is a FIFO (named pipe), not a regular file; expected a sizing file",
                 f"{fifo}: is a FIFO (named pipe), not a regular file; expected a vehicle file",
                 "/dev/zero: is a character device, not a regular file; expected a mission file"]
-    assert [e.strip() for e in errors] == [f"eclimb: error: {text}: a regular file of at most 1 MiB" for text in expected]
+    expected = [f"eclimb: error: {text}: a regular file of at most 1 MiB" for text in expected] + [
+        f"eclimb: error: {fifo}: is a FIFO (named pipe), not a regular file; expected a table file (netCDF)",
+        "eclimb: error: /dev/zero: is a character device, not a regular file; expected a table file (netCDF)"]
+    assert [e.strip() for e in errors] == expected
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe.toml"]
