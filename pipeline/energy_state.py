@@ -694,6 +694,9 @@ def energy_state(vehicle: Vehicle, E, m, K=0.0, objective: str = "fuel", omega_g
         data[name] = (("branch",) + tuple(dims), arr, variable_attrs(name, units, long_name))
     ds = xr.Dataset(data, coords=dict(coords))
     ds = ds.assign_coords(branch=("branch", np.array([0, 1]), {"long_name": "0: global maximum, 1: second maximum"}))
+    if "energy" not in ds.coords and "energy" not in ds.dims:  # the energy of each point (E broadcast)
+        ds = ds.assign_coords(energy=(tuple(dims), E, {"units": "m", "long_name": "energy height E = h R/(R+h) + "
+                                                                                 "V^2/(2 g_s)"}))
     ds.attrs.update(vehicle=vehicle.name, vehicle_sha256=vehicle.sha256, objective=objective,
                     omega_gamma=float(omega_gamma), flat_earth=int(bool(flat_earth)))
     return ds

@@ -381,8 +381,8 @@ def close_vehicle(table, payload_mass_kg: float, payload_volume_m3: float, K, si
         "ascent_time": ("s", "time of the ascent"),
     }
     data = {key: ("K", out[key], {"units": u, "long_name": ln}) for key, (u, ln) in meta.items()}
-    data["iterations"] = ("K", iterations, {"long_name": "secant iterations on W0"})
-    data["converged"] = ("K", converged, {"long_name": "closed to within the tolerance"})
+    data["iterations"] = ("K", iterations, {"units": "1", "long_name": "secant iterations on W0"})
+    data["converged"] = ("K", converged, {"units": "1", "long_name": "closed to within the tolerance (1) or not (0)"})
     meanings = "; ".join(f"{key}: {text}" for key, text in CLOSURE_STATUS.items())
     data["status"] = ("K", status.astype(str), {"long_name": "closure status", "flag_meanings": meanings})
     data["ascent_status"] = ("K", ascent.astype(str), {"long_name": "status of the ascent flown (eclimb.fly)"})
@@ -393,5 +393,10 @@ def close_vehicle(table, payload_mass_kg: float, payload_volume_m3: float, K, si
         "fixed_mass": sizing.fixed_mass, "structure_fraction": sizing.structure_fraction,
         "propellant_volume_mass": sizing.propellant_volume_mass, "payload_volume_mass": sizing.payload_volume_mass,
     }
+    # the CF global attributes, then these, each number with a <name>_units attribute
+    from .outputs import CLOSURE_SUMMARY_UNITS, cf_attributes, with_units
+
+    title = f"Closure of {name} around a {payload:g} kg, {payload_volume:g} m3 payload over K"
+    attrs = {**cf_attributes(title, "eclimb.close_vehicle"), **with_units(attrs, CLOSURE_SUMMARY_UNITS)}
     return xr.Dataset(data, coords={"K": ("K", k, {"units": "kg m-3", "long_name": "fuel-volume weight"})},
                       attrs=attrs)

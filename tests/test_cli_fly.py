@@ -7,6 +7,8 @@ and the same code path as the console script.
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -46,12 +48,14 @@ def test_fly_csv(out_dir, capsys, f4_rows):
     assert "status      ok" in out
     assert f"wrote       {path}" in out
     with open(path) as f:
-        header = f.readline().rstrip("\n")
+        lines = [line for line in f if not line.startswith("#")]  # the summary and the phase legend
+    header = lines[0].rstrip("\n")
     assert header.startswith("t (s),h (m),")
     names = header.split(",")
-    assert "phase" in names and "V (m s-1)" in names and "fuel_used (kg)" in names
-    data = np.loadtxt(path, delimiter=",", skiprows=1)
-    assert data.shape == (f4_rows, len(names))
+    assert names[-1] == "phase" and "V (m/s)" in names and "fuel_used (kg)" in names
+    data = np.loadtxt(lines, delimiter=",", skiprows=1, usecols=range(len(names) - 1))  # phase: labels
+    assert data.shape == (f4_rows, len(names) - 1)
+    assert "# history: " in path.read_text() and f"(eclimb fly f4 --out {path})" in path.read_text()
     assert data[0, 0] == 0.0 and np.all(np.diff(data[:, 0]) >= 0)  # (see test_flight: time_is_increasing)
     assert abs(data[-1, 1] - 20000.0) < 50.0  # arrives at the target altitude
     assert sorted(os.listdir(out_dir)) == ["x.csv"]  # no temporary file left
@@ -78,6 +82,42 @@ def test_fly_plot(out_dir, capsys):
     with open(path, "rb") as f:
         assert f.read(8) == PNG_MAGIC
     assert sorted(os.listdir(out_dir)) == ["a.png"]
+
+
+def test_cost_has_its_units(capsys):
+    assert cli.main(["fly", "f4"]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("cost "))
+    assert line.split()[2] == "s" and line.endswith(" s)")  # the f4 flies for time
+
+
+def test_n1_n2_with_track_refused(out_dir, capsys):
+    assert cli.main(["fly", "f4", "--transitions", "track", "--n1", "0.5", "--n2", "2", "--out",
+                     str(out_dir / "x.nc")]) == 2
+    line = _one_line_error(capsys.readouterr().err)
+    assert "--n1/--n2" in line and "--transitions track" in line
+    assert os.listdir(out_dir) == []
+
+
+def test_broken_pipe_is_quiet(capsys, monkeypatch):
+    """eclimb ... | head: the reader has gone; no traceback and no error line."""
+    class Gone:
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+        def flush(self):
+            pass
+
+    monkeypatch.setattr(sys, "stdout", Gone())
+    assert cli.main(["vehicles"]) == 141
+    assert capsys.readouterr().err == ""
+
+
+def test_broken_pipe_of_the_console_script():
+    proc = subprocess.Popen([sys.executable, "-m", "eclimb.cli", "vehicle", "show", "ssto"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.close()  # before it writes
+    err = proc.stderr.read()
+    assert proc.wait(timeout=60) == 141 and err == b""
 
 
 def test_bad_out_suffix(out_dir, capsys):

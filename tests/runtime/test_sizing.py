@@ -303,8 +303,8 @@ def test_cli_close_sweeps_K(tmp_path, capsys):
     rows = [line.split() for line in out.splitlines() if line[:9].strip().replace(".", "").isdigit()]
     assert [float(r[0]) for r in rows] == [0.0, 20.0, 40.0, 60.0, 80.0]
     assert all(r[8] == "closed" and abs(float(r[7])) <= 0.1 for r in rows)  # status, residual [kg]
-    header = csv.read_text().splitlines()[0].split(",")
-    assert header[:3] == ["K (kg m-3)", "gross_mass (kg)", "empty_mass (kg)"] and "status" in header
+    header = next(line for line in csv.read_text().splitlines() if not line.startswith("#")).split(",")
+    assert header[:3] == ["K (kg/m**3)", "gross_mass (kg)", "empty_mass (kg)"] and "status" in header
     assert png.stat().st_size > 10_000
     assert cli.main(["close", "ssto", "--K", "30", "--payload-mass", "9000", "--payload-volume", "80",
                      "--out", str(nc)]) == 0
