@@ -132,7 +132,7 @@ def main(argv=None) -> int:
         ds = eclimb.fly_batch(gd, ms, workers=args.workers)
         dt = time.perf_counter() - t1
         status = [str(s) for s in ds["status"].values]
-        steps += int(np.isfinite(ds["time"].values).sum())
+        steps += int(np.isfinite(ds["t"].values).sum())
         del ds, ms
         gc.collect()
         not_ok = 0

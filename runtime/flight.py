@@ -584,7 +584,8 @@ def _check_energies(table: xr.Dataset, mission: Mission) -> None:
 
 
 def fly(table, mission=None, n1: float | None = None, n2: float | None = None, *, transitions: str = "auto",
-        settings: dict | None = None, vehicle: Vehicle | str | os.PathLike | None = None) -> xr.Dataset:
+        settings: dict | None = None, vehicle: Vehicle | str | os.PathLike | None = None,
+        **overrides: float) -> xr.Dataset:
     """Fly a mission with a table on the full point-mass equations (Eq. 1, ε1 = ε2 = 1).
 
     Parameters
@@ -628,10 +629,28 @@ def fly(table, mission=None, n1: float | None = None, n2: float | None = None, *
         vehicle (or ``vehicle`` not the table's), a table whose vehicle is not found, a
         table with one energy or mass node, or bad options.
     TypeError
-        For an argument of the wrong kind (``table``, ``n1``, ``n2``, ``settings``).
+        For an argument of the wrong kind (``table``, ``n1``, ``n2``, ``settings``), or
+        an unknown override.
+
+    Notes
+    -----
+    ``**overrides`` change the mission's common fields, as ``eclimb fly``'s options of
+    the same names: ``mass`` [kg], ``K`` [kg m-3], ``altitude`` [m], ``speed``
+    [m s-1] of the start; the end: ``end_energy`` [m], ``end_orbit_altitude`` [m], or
+    ``end_altitude`` [m] with ``end_speed`` [m s-1] or ``end_mach``
+    (:func:`eclimb.runtime.study.with_overrides`); a refusal names the option and its
+    value (``--mass 1e+09: ...``). ``eclimb.fly_study`` flies grids of them.
     """
     gd = _guidance(table, vehicle)
-    job = _prepare(gd, mission, n1, n2, transitions, settings)
+    if not overrides:
+        job = _prepare(gd, mission, n1, n2, transitions, settings)
+        return _dataset(job, *_record(job))
+    from .study import _given, naming_options, with_overrides
+
+    base = _as_mission(mission, gd.table)
+    flown = with_overrides(base, **overrides)
+    with naming_options(flown.source, base.source, _given(overrides)):
+        job = _prepare(gd, flown, n1, n2, transitions, settings)
     return _dataset(job, *_record(job))
 
 
@@ -867,8 +886,16 @@ def _dataset(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
     variables = {name: ("t", data[name], {"units": units, "long_name": long_name})
                  for name, (units, long_name) in TRAJECTORY_VARIABLES.items()}
     variables["phase"] = ("t", data["phase"], dict(_PHASE_ATTRS))
-    return xr.Dataset(variables, coords={"t": ("t", rec[:, 0], {"units": "s", "long_name": "time"})},
-                      attrs=_summary(job, rec, status, oot, E_end, es))
+    # the CF global attributes, then the summary, each number with a <name>_units attribute
+    from .outputs import cf_attributes, cost_units, flight_summary_units, with_units
+
+    objective = job.guidance.table.attrs["objective"]
+    variables["cost"][2]["units"] = cost_units(objective)
+    title = (f"Trajectory of {job.mission.vehicle} flown with its energy-state table ({objective} objective, "
+             f"K = {job.mission.K_kg_m3:g} kg m-3)")
+    attrs = {**cf_attributes(title, "eclimb.fly"),
+             **with_units(_summary(job, rec, status, oot, E_end, es), flight_summary_units(objective))}
+    return xr.Dataset(variables, coords={"t": ("t", rec[:, 0], {"units": "s", "long_name": "time"})}, attrs=attrs)
 
 
 def _mission_list(missions) -> list:
@@ -887,7 +914,7 @@ def _mission_list(missions) -> list:
 
 def fly_batch(table, missions: Iterable, n1: float | None = None, n2: float | None = None, *,
               transitions: str = "auto", settings: dict | None = None, workers: int | None = None,
-              vehicle: Vehicle | str | os.PathLike | None = None) -> xr.Dataset:
+              vehicle: Vehicle | str | os.PathLike | None = None, scheduler=None) -> xr.Dataset:
     """Fly many missions; one Dataset with a ``case`` dimension.
 
     Parameters
@@ -899,61 +926,117 @@ def fly_batch(table, missions: Iterable, n1: float | None = None, n2: float | No
     workers : int, optional
         Threads flying cases at once (the compiled kernels release the GIL); default the
         machine's CPU count.
+    scheduler : str or distributed.Client, optional
+        Fly the cases on this dask.distributed cluster (a scheduler's address or a
+        Client, as the table builds take it) instead of local threads; the same result.
+        Each worker opens the table by its path (the same file there: its sha256 is
+        checked) and flies chunks of the cases.
 
     Returns
     -------
     xarray.Dataset
-        Over ``(case, step)``: ``time`` and the :data:`TRAJECTORY_VARIABLES` and ``phase``,
-        padded with NaN (phase −1) after each case's end; over ``case``: ``status`` and
-        the summary numbers of :func:`fly` (``final_time``, ``fuel_used``, ...). A case
-        whose mission is refused carries ``status = "error: <the message>"``, one that
-        stops short its reason; neither stops the batch.
+        Over ``(case, step)``: ``t`` (a coordinate) and the :data:`TRAJECTORY_VARIABLES`
+        and ``phase``, with the units :func:`fly` gives them, padded with NaN (phase −1)
+        after each case's end; over ``case``: the coordinates of each case's mission
+        (``mass`` the start mass, ``K``, ``altitude`` and ``speed`` of the start,
+        ``end_energy``, ``mission`` its source; NaN and "" where the mission did not
+        load), ``status`` (fixed-width text) and the summary numbers of :func:`fly`
+        (``final_time``, ``fuel_used``, ``fuel_volume_used``, ``cost``,
+        ``energy_state_*``, the ``end_error_*`` of the cases' ends, ...), with units. A
+        case whose mission is refused carries ``status = "error: <the message>"``, one
+        that stops short its reason; neither stops the batch.
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     missions = _mission_list(missions)
     gd = _guidance(table, vehicle)
-    jobs, errors = [], []
+    cases = []  # (mission or None, job or None, why refused or None)
     for m in missions:
+        mission = job = why = None
         try:
-            jobs.append(_prepare(gd, m, n1, n2, transitions, settings))
-            errors.append(None)
+            mission = _as_mission(m, gd.table)
+            job = _prepare(gd, mission, n1, n2, transitions, settings)
         except (MissionError, TableError, ValueError) as exc:
-            jobs.append(None)
-            errors.append(str(exc))
-    todo = [j for j in jobs if j is not None]
-    with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
-        flown = iter(list(pool.map(_record, todo)))
-    n_case = len(jobs)
-    results = [None if j is None else next(flown) for j in jobs]
+            why = str(exc)
+        cases.append((mission, job, why))
+    todo = [job for _, job, _ in cases if job is not None]
+    if scheduler is not None:
+        from .study import scheduled_records  # distributed is imported there, on this path only
+
+        flown = iter(scheduled_records(gd, todo, n1, n2, transitions, settings, scheduler))
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+            flown = iter(list(pool.map(_record, todo)))
+    results = [None if job is None else next(flown) for _, job, _ in cases]
+    return _batch_dataset(gd, cases, results, transitions)
+
+
+#: The summary numbers of a batch's cases, in this order (those of an end no case has left out).
+_BATCH_NUMBERS = ("final_time", "fuel_used", "fuel_volume_used", "cost", "energy_state_time", "energy_state_fuel",
+                  "energy_state_cost", "end_error_altitude", "end_error_speed", "end_error_flight_path_angle",
+                  "end_error_energy", "insertion_altitude_remaining", "insertion_speed_remaining",
+                  "insertion_flight_path_angle", "out_of_table", "out_of_table_time", "out_of_table_energy",
+                  "transitions_flown", "jumps_tracked_through")
+_BATCH_ALWAYS = ("final_time", "fuel_used", "fuel_volume_used", "cost", "energy_state_time", "energy_state_fuel",
+                 "energy_state_cost", "out_of_table", "transitions_flown", "jumps_tracked_through")
+
+#: A batch's case coordinates: the mission's parameters (name, units, long name).
+_CASE_COORDS = (("mass", "kg", "start mass"), ("K", "kg m-3", "fuel-volume weight K"),
+                ("altitude", "m", "start altitude"), ("speed", "m s-1", "start speed relative to the Earth"),
+                ("end_energy", "m", "end energy height"))
+
+
+def _batch_dataset(gd: "Guidance", cases: list, results: list, transitions: str) -> xr.Dataset:
+    from .outputs import cost_units, flight_summary_units
+
+    objective = gd.table.attrs["objective"]
+    units = flight_summary_units(objective)
+    n_case = len(cases)
     n_t = max([r[0].shape[0] for r in results if r is not None] or [1])
     names = list(TRAJECTORY_VARIABLES)
-    arrays = {name: np.full((n_case, n_t), np.nan) for name in names + ["time"]}
+    arrays = {name: np.full((n_case, n_t), np.nan) for name in names + ["t"]}
     phase = np.full((n_case, n_t), -1, dtype=np.int8)
-    numbers = ("final_time", "fuel_used", "fuel_volume_used", "cost", "energy_state_time", "energy_state_fuel",
-               "energy_state_cost", "out_of_table", "transitions_flown", "jumps_tracked_through")
-    summary = {key: np.full(n_case, np.nan) for key in numbers}
-    status = []
-    for c, (job, res, why) in enumerate(zip(jobs, results, errors)):
+    summary = {key: np.full(n_case, np.nan) for key in _BATCH_NUMBERS}
+    present = set(_BATCH_ALWAYS)
+    params = {name: np.full(n_case, np.nan) for name, _, _ in _CASE_COORDS}
+    sources, status = [], []
+    for c, ((mission, job, why), res) in enumerate(zip(cases, results)):
+        sources.append("" if mission is None else str(mission.source))
+        if mission is not None:
+            s = mission.start
+            params["mass"][c], params["K"][c] = s.mass_kg, mission.K_kg_m3
+            params["altitude"][c], params["speed"][c] = s.altitude_m, s.speed_m_s
+            params["end_energy"][c] = mission.end_energy(gd.atmosphere)
         if res is None:
             status.append(f"error: {why}")
             continue
         rec = res[0]
         n = rec.shape[0]
         data = _columns(job, rec)
-        arrays["time"][c, :n] = rec[:, 0]
+        arrays["t"][c, :n] = rec[:, 0]
         for name in names:
             arrays[name][c, :n] = data[name]
         phase[c, :n] = data["phase"]
         attrs = _summary(job, *res)
-        for key in numbers:
-            summary[key][c] = attrs[key]
+        for key in _BATCH_NUMBERS:
+            if key in attrs:
+                summary[key][c] = attrs[key]
+                present.add(key)
         status.append(attrs["status"])
-    variables = {"time": (("case", "step"), arrays["time"], {"units": "s", "long_name": "time"})}
-    for name, (units, long_name) in TRAJECTORY_VARIABLES.items():
-        variables[name] = (("case", "step"), arrays[name], {"units": units, "long_name": long_name})
+    variables = {}
+    for name, (unit, long_name) in TRAJECTORY_VARIABLES.items():
+        unit = cost_units(objective) if name == "cost" else unit
+        variables[name] = (("case", "step"), arrays[name], {"units": unit, "long_name": long_name})
     variables["phase"] = (("case", "step"), phase, {**_PHASE_ATTRS, "comment": "-1 after the case's end"})
-    for key in numbers:
-        variables[key] = ("case", summary[key])
-    variables["status"] = ("case", np.array(status, dtype=object))
-    return xr.Dataset(variables, attrs={"table_sha256": gd.table_sha256, "transitions": transitions})
+    for key in _BATCH_NUMBERS:
+        if key in present:
+            variables[key] = ("case", summary[key], {"units": units.get(key, "1")})
+    variables["status"] = ("case", np.array(status, dtype=str),
+                           {"long_name": "\"ok\", the reason the flight stopped, or \"error: ...\" (refused)"})
+    coords = {"t": (("case", "step"), arrays["t"], {"units": "s", "long_name": "time"})}
+    for name, unit, long_name in _CASE_COORDS:
+        coords[name] = ("case", params[name], {"units": unit, "long_name": long_name})
+    coords["mission"] = ("case", np.array(sources, dtype=str), {"long_name": "the mission's source"})
+    return xr.Dataset(variables, coords=coords,
+                      attrs={"table_sha256": gd.table_sha256, "transitions": transitions,
+                             "vehicle": gd.table.attrs["vehicle"], "objective": objective})

@@ -43,7 +43,7 @@ def test_batch_with_infeasible_and_refused_cases_completes(guidance):
             assert s == "ok", (c, s)
             assert 0.0 < float(row.fuel_used) < 190e3 - vehicle.mass_range[0]
             assert float(row.final_time) > 100.0
-            n = int(np.isfinite(row.time.values).sum())
+            n = int(np.isfinite(row.t.values).sum())
             assert n > 10
             assert np.all(np.isfinite(row.h.values[:n])) and np.all(np.isfinite(row.V.values[:n]))
             assert np.all(np.isnan(row.h.values[n:])) and np.all(row.phase.values[n:] == -1)
@@ -51,7 +51,7 @@ def test_batch_with_infeasible_and_refused_cases_completes(guidance):
             assert s != "ok" and not s.startswith("error"), (c, s)
             assert s in STOP_REASONS or s in ("terminal_unreachable", "end_missed")
             assert s == "fuel_exhausted"
-            n = int(np.isfinite(row.time.values).sum())
+            n = int(np.isfinite(row.t.values).sum())
             assert n > 1
             last_mass = float(row.m.values[n - 1])
             assert last_mass <= vehicle.mass_range[0] + 1.0  # ran down to the empty mass
@@ -60,7 +60,7 @@ def test_batch_with_infeasible_and_refused_cases_completes(guidance):
             assert s.startswith("error: ") and len(s) > len("error: "), (c, s)
             assert "\n" not in s
             assert math.isnan(float(row.final_time)) and math.isnan(float(row.fuel_used))
-            assert np.all(np.isnan(row.time.values)) and np.all(row.phase.values == -1)
+            assert np.all(np.isnan(row.t.values)) and np.all(row.phase.values == -1)
     assert "10.0" in status[2] and "outside the table's masses" in status[2]
     assert "'f4'" in status[4]
     assert "no/such/mission.toml" in status[7]

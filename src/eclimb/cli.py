@@ -224,22 +224,21 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def _write_csv(ds, path) -> None:
-    """A Dataset's variables along its one dimension as CSV, with a ``name (units)``
-    header row (as Aviary's data files); text columns (a closure's status) as text."""
-    import csv
+    """A Dataset's variables along its one dimension as CSV: the summary and the legend as
+    ``#`` lines, a ``name (units)`` header row (as Aviary's data files), text columns
+    (phase labels, a closure's status) last (:func:`eclimb.runtime.outputs.write_csv`)."""
+    from eclimb.runtime.outputs import write_csv
 
-    dim = next(iter(ds.dims))
-    names = [dim] + [n for n in ds.data_vars]
+    write_csv(ds, path)
 
-    def head(n):
-        return f"{n} ({ds[n].attrs.get('units', '1')})" if ds[n].dtype.kind in "fiub" and n != "phase" else n
 
-    cols = [ds[n].values for n in names]
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow([head(n) for n in names])
-        for row in zip(*cols):
-            w.writerow([x if isinstance(x, str) else f"{float(x):.10g}" for x in row])
+def _record_command(ds, args: argparse.Namespace) -> None:
+    """``ds``'s ``history``: now, and the command line that wrote it."""
+    import shlex
+
+    from eclimb.runtime.outputs import cf_attributes
+
+    ds.attrs["history"] = cf_attributes("", f"eclimb {shlex.join(args.argv)}")["history"]
 
 
 def _check_outputs(out, plot) -> None:
@@ -274,6 +273,63 @@ def _write_outputs(ds, out, plot, draw) -> list[str]:
     return lines
 
 
+#: ``eclimb fly``'s overrides of the mission: (the name, its metavar, what it sets).
+FLY_OVERRIDES = (("mass", "KG", "start mass"), ("K", "KG_M3", "fuel-volume weight K"),
+                 ("altitude", "M", "start altitude"), ("speed", "M_S", "start speed"),
+                 ("end_energy", "M", "end: this energy height"), ("end_orbit_altitude", "M", "end: a circular orbit"),
+                 ("end_altitude", "M", "end: a target point at this altitude (with --end-speed or --end-mach, or the "
+                  "mission's own target speed)"), ("end_speed", "M_S", "... at this speed"),
+                 ("end_mach", "MACH", "... at this Mach number"))
+
+
+def _override_grids(args: argparse.Namespace) -> dict:
+    """The overrides given, each as its grid (a one-value grid sets the field)."""
+    from eclimb.pipeline.grids import parse_grid
+
+    return {name: parse_grid(getattr(args, name), name.replace("_", "-"))
+            for name, _, _ in FLY_OVERRIDES if getattr(args, name) is not None}
+
+
+def _fly_study(args: argparse.Namespace, guidance, grids: dict, out, plot) -> int:
+    """``eclimb fly`` with a grid on some overrides: every combination flown, one line each."""
+    from eclimb.runtime.study import fly_study, option, study_points
+
+    if plot is not None:
+        raise ValueError(f"--plot {str(plot)!r}: draws one flight; a study flies {math.prod(g.size for g in grids.values())}"
+                         " points (write them with --out, or give each option one value)")
+    if args.trajectories and out is not None and out.suffix == ".csv":
+        raise ValueError(f"--out {str(out)!r} with --trajectories: a CSV file holds one row per point; "
+                         "write the trajectories to a .nc file")
+    swept = {k: v for k, v in grids.items() if v.size > 1}
+    ds = fly_study(guidance, args.mission, args.n1, args.n2, transitions=args.transitions, scheduler=args.scheduler,
+                   trajectories=args.trajectories, **{k: (v if v.size > 1 else float(v[0])) for k, v in grids.items()})
+    _record_command(ds, args)
+    points = study_points(ds)
+    status = [str(x) for x in points.status.values]
+    errors = list(dict.fromkeys(x for x in status if x.startswith("error: ")))
+    fixed = " ".join(f"{option(k)} {float(v[0]):g}" for k, v in grids.items() if v.size == 1)
+    cost_units = ds["cost"].attrs.get("units", "")
+    lines = [f"mission     {ds.attrs['mission']}{(' with ' + fixed) if fixed else ''}",
+             f"vehicle     {ds.attrs['vehicle']} (table {guidance.table.attrs['path']}, objective "
+             f"{ds.attrs['objective']})",
+             f"study       {' x '.join(f'{option(k)} ({v.size})' for k, v in swept.items())} = {len(status)} points: "
+             f"{status.count('ok')} ok",
+             ""]
+    width = {k: max(len(option(k)) + 2, 10) for k in swept}
+    head = "".join(f"{option(k):>{width[k]}}" for k in swept)
+    lines.append(f"{head} {'time s':>9} {'fuel kg':>10} {'cost ' + cost_units:>11} {'E-S cost':>11}  status")
+    for i, st in enumerate(status):
+        row = "".join(f"{float(points[k].values[i]):>{width[k]}.6g}" for k in swept)
+        shown = f"error [{errors.index(st) + 1}]" if st in errors else st
+        lines.append(f"{row} {float(points.final_time.values[i]):>9.2f} {float(points.fuel_used.values[i]):>10.1f} "
+                     f"{float(points.cost.values[i]):>11.6g} {float(points.energy_state_cost.values[i]):>11.6g}  {shown}")
+    for j, text in enumerate(errors):
+        lines.append(f"[{j + 1}] {text}")
+    lines += _write_outputs(points if out is not None and out.suffix == ".csv" else ds, out, None, None)
+    print("\n".join(lines))
+    return 0 if all(x == "ok" for x in status) else 1
+
+
 def cmd_fly(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -282,8 +338,16 @@ def cmd_fly(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else None
     plot = Path(args.plot) if args.plot else None
     _check_outputs(out, plot)
+    if args.transitions == "track" and (args.n1 is not None or args.n2 is not None):
+        raise ValueError("--n1/--n2 with --transitions track: tracking flies no transition; "
+                         "drop --n1/--n2 or use --transitions auto/table")
+    grids = _override_grids(args)
     guidance = Guidance(args.table, vehicle=args.vehicle)
-    ds = fly(guidance, args.mission, args.n1, args.n2, transitions=args.transitions)
+    if any(v.size > 1 for v in grids.values()):
+        return _fly_study(args, guidance, grids, out, plot)
+    ds = fly(guidance, args.mission, args.n1, args.n2, transitions=args.transitions,
+             **{k: float(v[0]) for k, v in grids.items()})
+    _record_command(ds, args)
     a = ds.attrs
     lines = [f"mission     {a['mission']}",
              f"vehicle     {a['vehicle']} (table {guidance.table.attrs['path']}, objective {a['objective']}, K {a['K']:g})",
@@ -291,10 +355,11 @@ def cmd_fly(args: argparse.Namespace) -> int:
              f"time        {a['final_time']:.2f} s (energy-state path: {a['energy_state_time']:.2f} s)",
              f"fuel        {a['fuel_used']:.1f} kg, {a['fuel_volume_used']:.3f} m^3 "
              f"(energy-state path: {a['energy_state_fuel']:.1f} kg)",
-             f"cost        {a['cost']:.6g} (energy-state path: {a['energy_state_cost']:.6g})",
+             f"cost        {a['cost']:.6g} {a['cost_units']} (energy-state path: {a['energy_state_cost']:.6g} "
+             f"{a['cost_units']})",
              f"transitions {a['transitions_flown']} flown, {a['jumps_tracked_through']} jump(s) tracked through "
              f"({a['transitions']})"]
-    for key in sorted(k for k in a if k.startswith(("end_error", "insertion"))):
+    for key in sorted(k for k in a if k.startswith(("end_error", "insertion")) and not k.endswith("_units")):
         unit = "deg" if "angle" in key else ("m/s" if "speed" in key else "m")
         value = math.degrees(a[key]) if unit == "deg" else a[key]
         lines.append(f"{key:<11} {value:.4g} {unit}" if len(key) < 12 else f"{key} {value:.4g} {unit}")
@@ -331,6 +396,7 @@ def cmd_close(args: argparse.Namespace) -> int:
     payload = sizing.reference_payload_mass if args.payload_mass is None else args.payload_mass
     volume = sizing.reference_payload_volume if args.payload_volume is None else args.payload_volume
     ds = close_vehicle(guidance, payload, volume, K, sizing, mission=args.mission)
+    _record_command(ds, args)
     a = ds.attrs
     lines = [f"vehicle     {name} (table {guidance.table.attrs['path']}), mission {a['mission']}",
              f"sizing      {a['sizing']}: empty = {a['fixed_mass']:g} kg + {a['structure_fraction']:g} W0 "
@@ -348,7 +414,8 @@ def cmd_close(args: argparse.Namespace) -> int:
             st += f" ({ds.ascent_status.values[i]})"
         elif st == "does_not_close":
             st += " (fuel fraction >= 1 - empty fraction)"
-        mark = "  <- least W0" if i == best else ""
+        mark = ("  <- least W0" + (" (at the edge of the sweep)" if best in (0, W.size - 1) and W.size > 1 else "")
+                if i == best else "")
         row = [ds[v].values[i] for v in ("gross_mass", "empty_mass", "fuel_mass", "fuel_volume", "closure_margin")]
         lines.append(f"{k:>9.4g} {row[0]:>10.0f} {row[1]:>10.0f} {row[2]:>10.0f} {row[3]:>9.1f} {row[4]:>7.4f} "
                      f"{int(ds.iterations.values[i]):>4} {ds.residual.values[i]:>9.1e}  {st}{mark}")
@@ -418,6 +485,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--transitions", choices=("auto", "table", "track"), default="auto",
                    help="fly the tabulated transitions, or track through every jump (default auto)")
     p.add_argument("--vehicle", metavar="NAME_OR_PATH", help=VEHICLE_HELP)
+    for name, metavar, what in FLY_OVERRIDES:
+        p.add_argument("--" + name.replace("_", "-"), dest=name, metavar=metavar,
+                       help=f"override the mission's {what}; a grid (START:STOP:N[:log] or a,b,c) flies a study")
+    p.add_argument("--trajectories", action="store_true", help="a study: keep each point's trajectory (.nc)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="a study: fly its points on this dask.distributed scheduler")
     p.set_defaults(func=cmd_fly)
     p = sub.add_parser("close", help="size the vehicle around a payload at each K and print W0 and the empty mass")
     p.add_argument("table", metavar="TABLE_OR_VEHICLE", help="a table file, or a shipped vehicle's name")
@@ -433,13 +505,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _stdout_to_devnull() -> None:
+    """Point stdout at os.devnull, so that the flush at exit raises no second
+    BrokenPipeError (https://docs.python.org/3/library/signal.html#note-on-sigpipe)."""
+    import os
+
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # not a file (captured output)
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``eclimb`` console script; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()  # a reader gone shows here, not at exit
+        return status
+    except BrokenPipeError:  # eclimb ... | head: the reader has gone; quietly, as Python's docs advise
+        _stdout_to_devnull()
+        return 128 + 13  # as if killed by SIGPIPE (what a shell reports for yes | head)
     except (ValueError, OSError) as exc:
         if args.debug:
             raise
