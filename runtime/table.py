@@ -486,7 +486,8 @@ def _axis_weights(axis: np.ndarray, q: np.ndarray, cubic: bool):
     return idx, _lagrange(q, axis[idx])
 
 
-def lookup(table: xr.Dataset, E, m, K=0.0, variables=("V", "h", "P_over_Phi", "pi_a", "pi_r", "alpha")) -> dict:
+def lookup(table: xr.Dataset, E, m, K=0.0,
+           variables=("V", "h", "P_over_Phi", "pi_a", "pi_r", "alpha")) -> xr.Dataset:
     """Branch-aware guidance at (E, m, K), never averaging across a jump.
 
     Parameters
@@ -500,9 +501,11 @@ def lookup(table: xr.Dataset, E, m, K=0.0, variables=("V", "h", "P_over_Phi", "p
 
     Returns
     -------
-    dict
-        ``name -> ndarray`` of the broadcast shape; also ``"jumps_below"``, the number of
-        jumps below E on the query's path.
+    xarray.Dataset
+        The variables (with the table's units) over the broadcast shape of the query
+        (dimension ``point`` for 1-D queries, ``dim_0``… otherwise, none for scalars),
+        with ``energy``, ``mass`` and ``K`` as coordinates; also ``jumps_below``, the
+        number of jumps below E on the query's path.
 
     Raises
     ------
@@ -609,9 +612,14 @@ def lookup(table: xr.Dataset, E, m, K=0.0, variables=("V", "h", "P_over_Phi", "p
     if "P_over_Phi" in wanted:
         # where a throttle vertex changes among the nodes Phi jumps: interpolate the ratio
         out["P_over_Phi"] = np.where(one_vertex, out["P"] / out["Phi"], out["P_over_Phi"])
-    result = {name: out[name].reshape(shape) for name in wanted}
-    result["jumps_below"] = below_q.reshape(shape)
-    return result
+    dims = ("point",) if len(shape) == 1 else tuple(f"dim_{i}" for i in range(len(shape)))
+    data = {name: (dims, out[name].reshape(shape), dict(table[name].attrs)) for name in wanted}
+    data["jumps_below"] = (dims, below_q.reshape(shape),
+                           {"units": "1", "long_name": "jumps of the path below E at the query's mass and K"})
+    coords = {"energy": (dims, E.reshape(shape), dict(table["energy"].attrs)),
+              "mass": (dims, m.reshape(shape), dict(table["mass"].attrs)),
+              "K": (dims, K.reshape(shape), dict(table["K"].attrs))}
+    return xr.Dataset(data, coords=coords, attrs={"table": str(where)})
 
 
 

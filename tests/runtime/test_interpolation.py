@@ -15,6 +15,7 @@ Splines", 1993), which for s = 0 has not-a-knot ends.
 from __future__ import annotations
 
 import numpy as np
+import xarray as xr
 import pytest
 from scipy.interpolate import (
     CubicSpline,
@@ -416,6 +417,23 @@ def test_lookup_answers_on_the_edges_of_the_table(f4_table):
     r = eclimb.lookup(f4_table, [e[0], e[-1], e[len(e) // 2]], [ms[0], ms[-1], ms[1]], Ks[0])
     assert r["V"].shape == (3,)
     assert np.all(np.isfinite(r["V"][np.isfinite(r["h"])]))
+
+
+def test_lookup_returns_a_labelled_dataset(f4_table):
+    """What lookup answers carries its units and the query: a Dataset over the query's
+    shape, with energy, mass and K as coordinates."""
+    import eclimb
+
+    e, ms = f4_table.energy.values, f4_table.mass.values
+    r = eclimb.lookup(f4_table, np.linspace(e[3], e[-3], 5), ms[1], 0.0)
+    assert isinstance(r, xr.Dataset) and r["V"].dims == ("point",) and r.sizes["point"] == 5
+    assert r["V"].attrs["units"] == f4_table["V"].attrs["units"] and r["h"].attrs["units"] == "m"
+    np.testing.assert_array_equal(r["energy"].values, np.linspace(e[3], e[-3], 5))
+    assert np.all(r["mass"].values == ms[1]) and r["jumps_below"].dtype.kind == "i"
+    grid = eclimb.lookup(f4_table, np.full((2, 3), e[5]), ms[1], 0.0)
+    assert grid["V"].dims == ("dim_0", "dim_1")
+    one = eclimb.lookup(f4_table, e[5], ms[1], 0.0)
+    assert one["V"].dims == () and np.isfinite(float(one["V"]))
 
 
 @pytest.mark.parametrize("which, value, fragment", [
