@@ -25,8 +25,8 @@ __version__ = "0.1.0"
 #: The vehicle the main job and the examples use when none is named.
 DEFAULT_VEHICLE = "ssto"
 
-#: Names served lazily by __getattr__: from eclimb.pipeline (which imports dask), and the
-#: flight runtime (which imports numba, about half a second).
+#: Names served lazily by __getattr__: from eclimb.pipeline (which imports dask), the
+#: flight runtime (which imports numba, about half a second) and the Dymos bridge.
 _LAZY = {
     "energy_state": "eclimb.pipeline.energy_state",
     "vertex_values": "eclimb.pipeline.energy_state",
@@ -35,7 +35,10 @@ _LAZY = {
     "transition_arcs": "eclimb.pipeline.arcs",
     "fly": "eclimb.runtime.flight",
     "fly_batch": "eclimb.runtime.flight",
+    "fly_study": "eclimb.runtime.study",
     "Guidance": "eclimb.runtime.flight",
+    # imports dymos and openmdao inside the call only (the dymos extra)
+    "set_dymos_guess": "eclimb.runtime.dymos_bridge",
 }
 
 
@@ -45,6 +48,11 @@ def __getattr__(name: str):
 
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'eclimb' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    """The module's names and the lazily imported ones (dir(), tab completion)."""
+    return sorted(set(globals()) | set(_LAZY))
 
 
 __all__ = [
@@ -68,10 +76,12 @@ __all__ = [
     "energy_state",
     "fly",
     "fly_batch",
+    "fly_study",
     "load_mission",
     "load_sizing",
     "lookup",
     "open_table",
+    "set_dymos_guess",
     "vertex_values",
     "write_table",
     "altitude_from_energy",
