@@ -68,6 +68,10 @@ def test_energy_state_takes_a_shipped_name_as_load_vehicle_would():
     by_name = eclimb.energy_state("f4", 1.0e4, 2.0e4, objective="time", flat_earth=True)
     by_vehicle = eclimb.energy_state(eclimb.load_vehicle("f4"), 1.0e4, 2.0e4, objective="time", flat_earth=True)
     assert float(by_name.h[0]) == float(by_vehicle.h[0])
+    # the energies asked for are a coordinate of the answer, with their units
+    many = eclimb.energy_state("f4", [9.0e3, 1.0e4, 1.1e4], 2.0e4, objective="time", flat_earth=True)
+    assert "energy" in many.coords and many["energy"].attrs["units"] == "m"
+    assert many["energy"].values.tolist() == [9.0e3, 1.0e4, 1.1e4]
 
 
 @pytest.mark.parametrize("vehicle, got", [(None, "NoneType"), (3.0, "float"), ({"name": "f4"}, "dict")])
