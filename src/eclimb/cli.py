@@ -392,7 +392,7 @@ def cmd_close(args: argparse.Namespace) -> int:
     guidance = Guidance(args.table, vehicle=args.vehicle)
     name = guidance.table.attrs["vehicle"]
     sizing = load_sizing(args.sizing if args.sizing else name)
-    K = guidance.table["K"].values if args.K is None else parse_grid(args.K, "--K")
+    K = guidance.table["K"].values if args.K is None else parse_grid(args.K, "K")
     payload = sizing.reference_payload_mass if args.payload_mass is None else args.payload_mass
     volume = sizing.reference_payload_volume if args.payload_volume is None else args.payload_volume
     ds = close_vehicle(guidance, payload, volume, K, sizing, mission=args.mission)

@@ -326,6 +326,7 @@ def test_cli_close_that_never_closes_exits_1(tmp_path, capsys):
 @pytest.mark.parametrize("argv, fragment", [
     (["close", "ssto", "--payload-mass", "-1"], "payload_mass_kg=-1.0"),
     (["close", "ssto", "--K", "0:500:3"], "K=250.0"),
+    (["close", "ssto", "--K", "a:b"], "error: --K 'a:b': expected START:STOP:N"),  # the option named once
     (["close", "f4"], "has no shipped sizing file"),
     (["close", "ssto", "--out", "x.txt"], "expected a .nc or .csv file"),
     (["close", "ssto", "--sizing", "nowhere.sizing.toml"], "nowhere.sizing.toml: no such sizing file"),
