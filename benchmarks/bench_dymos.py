@@ -31,6 +31,8 @@ import tempfile
 import time
 import warnings
 
+from eclimb.runtime.dymos_bridge import MIN_TIME_CLIMB_END, min_time_climb_problem
+
 #: OpenMDAO's warnings about this problem that say nothing about the guess: its own
 #: deprecation (at import), the model in the optimization iteration, and the path
 #: constraints' first node, fixed by the fixed initial state (as in Dymos' example).
@@ -40,7 +42,6 @@ QUIET = ("The INF_BOUND sentinel", "The top level group has a nonlinear solver",
 #: Dymos' example: the start (fixed) and the end (boundary constraints), and its guess's
 #: end values (straight lines from the start over 350 s).
 START = {"h": 100.0, "v": 135.964, "gam": 0.0, "m": 19030.468}
-END = {"h": 20000.0, "mach": 1.0, "gam": 0.0}
 LINEAR_GUESS = {"duration": 350.0, "r": (0.0, 111319.54), "h": (100.0, 20000.0), "v": (135.964, 283.159),
                 "gam": (0.0, 0.0), "m": (19030.468, 16841.431), "alpha": (0.0, 0.0)}
 #: Dymos' name -> eclimb's trajectory variable.
@@ -48,46 +49,6 @@ STATES = {"r": "range", "h": "h", "v": "V", "gam": "gamma", "m": "m"}
 CONTROLS = {"alpha": "alpha"}
 #: Dymos' verified optimum. [s]
 OPTIMUM = 321.0
-
-
-def min_time_climb(transcription: str = "radau", segments: int = 15, order: int = 3, maxiter: int = 500,
-                   tol: float = 1e-6):
-    """Dymos' minimum-time-climb problem with SLSQP, set up: (problem, phase)."""
-    import dymos as dm
-    import openmdao.api as om
-    from dymos.examples.min_time_climb.min_time_climb_ode import MinTimeClimbODE
-
-    p = om.Problem(reports=False)
-    p.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=tol, disp=False)
-    p.driver.declare_coloring(show_summary=False)
-    tx = {"radau": dm.Radau, "gauss-lobatto": dm.GaussLobatto}[transcription](num_segments=segments, order=order)
-    traj = p.model.add_subsystem("traj", dm.Trajectory())
-    phase = traj.add_phase("phase0", dm.Phase(ode_class=MinTimeClimbODE, transcription=tx))
-    phase.set_time_options(fix_initial=True, duration_bounds=(50, 400), duration_ref=100.0)
-    phase.add_state("r", fix_initial=True, lower=0, upper=1.0e6, ref=1.0e3, defect_ref=1.0e3, units="m",
-                    rate_source="flight_dynamics.r_dot")
-    phase.add_state("h", fix_initial=True, lower=0, upper=20000.0, ref=20000, defect_ref=20000, units="m",
-                    rate_source="flight_dynamics.h_dot", targets=["h"])
-    phase.add_state("v", fix_initial=True, lower=10.0, ref=1.0e2, defect_ref=1.0e2, units="m/s",
-                    rate_source="flight_dynamics.v_dot", targets=["v"])
-    phase.add_state("gam", fix_initial=True, lower=-1.5, upper=1.5, ref=1.0, defect_ref=1.0, units="rad",
-                    rate_source="flight_dynamics.gam_dot", targets=["gam"])
-    phase.add_state("m", fix_initial=True, lower=10.0, upper=1.0e5, ref=10000, defect_ref=10000, units="kg",
-                    rate_source="prop.m_dot", targets=["m"])
-    phase.add_control("alpha", units="deg", lower=-8.0, upper=8.0, scaler=1.0, rate_continuity=True,
-                      rate_continuity_scaler=100.0, rate2_continuity=False, targets=["alpha"])
-    phase.add_parameter("S", val=49.2386, units="m**2", opt=False, targets=["S"])
-    phase.add_parameter("Isp", val=1600.0, units="s", opt=False, targets=["Isp"])
-    phase.add_parameter("throttle", val=1.0, opt=False, targets=["throttle"])
-    phase.add_boundary_constraint("h", loc="final", equals=END["h"], scaler=1.0e-3)
-    phase.add_boundary_constraint("aero.mach", loc="final", equals=END["mach"])
-    phase.add_boundary_constraint("gam", loc="final", equals=END["gam"])
-    phase.add_path_constraint(name="h", lower=100.0, upper=20000, ref=20000)
-    phase.add_path_constraint(name="aero.mach", lower=0.1, upper=1.8)
-    phase.add_objective("time", loc="final", ref=1.0)
-    p.model.linear_solver = om.DirectSolver()
-    p.setup(check=False)
-    return p, phase
 
 
 def set_linear_guess(phase) -> None:
@@ -116,8 +77,8 @@ def check_mission(mission) -> None:
     s, e, lim = mission.start, mission.end, mission.limits
     got = {"start h": (s.altitude_m, START["h"]), "start v": (s.speed_m_s, START["v"]),
            "start gam": (math.radians(s.flight_path_angle_deg), START["gam"]), "start m": (s.mass_kg, START["m"]),
-           "end h": (e.altitude_m, END["h"]), "end Mach": (e.mach, END["mach"]),
-           "end gam": (math.radians(e.flight_path_angle_deg or 0.0), END["gam"]),
+           "end h": (e.altitude_m, MIN_TIME_CLIMB_END["h"]), "end Mach": (e.mach, MIN_TIME_CLIMB_END["mach"]),
+           "end gam": (math.radians(e.flight_path_angle_deg or 0.0), MIN_TIME_CLIMB_END["gam"]),
            "min h": (lim.min_altitude_m, 100.0), "max Mach": (lim.max_mach, 1.8)}
     bad = {k: v for k, v in got.items() if v[0] is None or not math.isclose(v[0], v[1], abs_tol=1e-9)}
     if bad or not mission.flat_earth or e.kind != "point":
@@ -180,7 +141,7 @@ def main(argv=None) -> None:
     rows = {}
     with tempfile.TemporaryDirectory(prefix="bench_dymos_") as work, _chdir(work):
         for guess in ("linear", "eclimb"):
-            p, phase = min_time_climb(args.transcription, args.segments, args.order, args.maxiter)
+            p, phase = min_time_climb_problem(args.transcription, args.segments, args.order, args.maxiter)
             if guess == "linear":
                 set_linear_guess(phase)
                 guess_time = LINEAR_GUESS["duration"]

@@ -16,7 +16,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["set_dymos_guess", "openmdao_units"]
+__all__ = ["set_dymos_guess", "openmdao_units", "min_time_climb_problem", "MIN_TIME_CLIMB_END"]
+
+#: The end of Dymos' minimum-time-climb example: altitude [m], Mach [1], flight-path angle [rad].
+MIN_TIME_CLIMB_END = {"h": 20000.0, "mach": 1.0, "gam": 0.0}
 
 #: One factor of a CF/UDUNITS unit string: a name and an optional integer exponent
 #: ("s-1", "m3", "m^2").
@@ -156,3 +159,51 @@ def set_dymos_guess(phase, trajectory, states: Mapping[str, str] | None = None,
 
 def _phase_name(phase) -> str:
     return repr(getattr(phase, "pathname", "") or getattr(phase, "name", "") or type(phase).__name__)
+
+
+def min_time_climb_problem(transcription: str = "radau", segments: int = 15, order: int = 3, maxiter: int = 500,
+                   tol: float = 1e-6):
+    """Bryson's minimum time to climb (the F-4 to 20 km, Mach 1, level) as Dymos' own
+    example poses it, with scipy's SLSQP, set up: ``(problem, phase)``.
+
+    The ODE is Dymos' (``dymos.examples.min_time_climb``, imported); the states are
+    ``r h v gam m`` and the control ``alpha`` (deg), as :func:`set_dymos_guess` maps them
+    from an eclimb trajectory (``{"r": "range", "h": "h", "v": "V", "gam": "gamma", "m":
+    "m"}``, ``{"alpha": "alpha"}``). For benchmarks and tests of the bridge; needs the
+    ``dymos`` extra.
+    """
+    import dymos as dm
+    import openmdao.api as om
+    from dymos.examples.min_time_climb.min_time_climb_ode import MinTimeClimbODE
+
+    p = om.Problem(reports=False)
+    p.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=tol, disp=False)
+    p.driver.declare_coloring(show_summary=False)
+    tx = {"radau": dm.Radau, "gauss-lobatto": dm.GaussLobatto}[transcription](num_segments=segments, order=order)
+    traj = p.model.add_subsystem("traj", dm.Trajectory())
+    phase = traj.add_phase("phase0", dm.Phase(ode_class=MinTimeClimbODE, transcription=tx))
+    phase.set_time_options(fix_initial=True, duration_bounds=(50, 400), duration_ref=100.0)
+    phase.add_state("r", fix_initial=True, lower=0, upper=1.0e6, ref=1.0e3, defect_ref=1.0e3, units="m",
+                    rate_source="flight_dynamics.r_dot")
+    phase.add_state("h", fix_initial=True, lower=0, upper=20000.0, ref=20000, defect_ref=20000, units="m",
+                    rate_source="flight_dynamics.h_dot", targets=["h"])
+    phase.add_state("v", fix_initial=True, lower=10.0, ref=1.0e2, defect_ref=1.0e2, units="m/s",
+                    rate_source="flight_dynamics.v_dot", targets=["v"])
+    phase.add_state("gam", fix_initial=True, lower=-1.5, upper=1.5, ref=1.0, defect_ref=1.0, units="rad",
+                    rate_source="flight_dynamics.gam_dot", targets=["gam"])
+    phase.add_state("m", fix_initial=True, lower=10.0, upper=1.0e5, ref=10000, defect_ref=10000, units="kg",
+                    rate_source="prop.m_dot", targets=["m"])
+    phase.add_control("alpha", units="deg", lower=-8.0, upper=8.0, scaler=1.0, rate_continuity=True,
+                      rate_continuity_scaler=100.0, rate2_continuity=False, targets=["alpha"])
+    phase.add_parameter("S", val=49.2386, units="m**2", opt=False, targets=["S"])
+    phase.add_parameter("Isp", val=1600.0, units="s", opt=False, targets=["Isp"])
+    phase.add_parameter("throttle", val=1.0, opt=False, targets=["throttle"])
+    phase.add_boundary_constraint("h", loc="final", equals=MIN_TIME_CLIMB_END["h"], scaler=1.0e-3)
+    phase.add_boundary_constraint("aero.mach", loc="final", equals=MIN_TIME_CLIMB_END["mach"])
+    phase.add_boundary_constraint("gam", loc="final", equals=MIN_TIME_CLIMB_END["gam"])
+    phase.add_path_constraint(name="h", lower=100.0, upper=20000, ref=20000)
+    phase.add_path_constraint(name="aero.mach", lower=0.1, upper=1.8)
+    phase.add_objective("time", loc="final", ref=1.0)
+    p.model.linear_solver = om.DirectSolver()
+    p.setup(check=False)
+    return p, phase

@@ -39,41 +39,10 @@ def _dymos():
 
 def min_time_climb(segments, order):
     """Dymos' minimum-time-climb example (with SLSQP), set up: (problem, phase)."""
-    dm = _dymos()
-    import openmdao.api as om
-    from dymos.examples.min_time_climb.min_time_climb_ode import MinTimeClimbODE
+    _dymos()
+    from eclimb.runtime.dymos_bridge import min_time_climb_problem
 
-    p = om.Problem(reports=False)
-    p.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=200, tol=1e-5, disp=False)
-    p.driver.declare_coloring()
-    traj = p.model.add_subsystem("traj", dm.Trajectory())
-    phase = traj.add_phase("phase0", dm.Phase(ode_class=MinTimeClimbODE,
-                                              transcription=dm.Radau(num_segments=segments, order=order)))
-    phase.set_time_options(fix_initial=True, duration_bounds=(50, 400), duration_ref=100.0)
-    phase.add_state("r", fix_initial=True, lower=0, upper=1e6, ref=1e3, defect_ref=1e3, units="m",
-                    rate_source="flight_dynamics.r_dot")
-    phase.add_state("h", fix_initial=True, lower=0, upper=20000.0, ref=2e4, defect_ref=2e4, units="m",
-                    rate_source="flight_dynamics.h_dot", targets=["h"])
-    phase.add_state("v", fix_initial=True, lower=10.0, ref=1e2, defect_ref=1e2, units="m/s",
-                    rate_source="flight_dynamics.v_dot", targets=["v"])
-    phase.add_state("gam", fix_initial=True, lower=-1.5, upper=1.5, ref=1.0, defect_ref=1.0, units="rad",
-                    rate_source="flight_dynamics.gam_dot", targets=["gam"])
-    phase.add_state("m", fix_initial=True, lower=10.0, upper=1e5, ref=1e4, defect_ref=1e4, units="kg",
-                    rate_source="prop.m_dot", targets=["m"])
-    phase.add_control("alpha", units="deg", lower=-8.0, upper=8.0, scaler=1.0, rate_continuity=True,
-                      rate_continuity_scaler=100.0, rate2_continuity=False, targets=["alpha"])
-    phase.add_parameter("S", val=49.2386, units="m**2", opt=False, targets=["S"])
-    phase.add_parameter("Isp", val=1600.0, units="s", opt=False, targets=["Isp"])
-    phase.add_parameter("throttle", val=1.0, opt=False, targets=["throttle"])
-    phase.add_boundary_constraint("h", loc="final", equals=20000, scaler=1e-3)
-    phase.add_boundary_constraint("aero.mach", loc="final", equals=1.0)
-    phase.add_boundary_constraint("gam", loc="final", equals=0.0)
-    phase.add_path_constraint(name="h", lower=100.0, upper=20000, ref=20000)
-    phase.add_path_constraint(name="aero.mach", lower=0.1, upper=1.8)
-    phase.add_objective("time", loc="final", ref=1.0)
-    p.model.linear_solver = om.DirectSolver()
-    p.setup(check=False)
-    return p, phase
+    return min_time_climb_problem("radau", segments, order, maxiter=200, tol=1e-5)
 
 
 @pytest.fixture(scope="module")
