@@ -137,7 +137,8 @@ def test_unjitted_in_subprocess():
     """The same tests, plain Python: ECLIMB_NO_JIT=1 in a subprocess."""
     env = dict(os.environ, ECLIMB_NO_JIT="1")
     here = Path(__file__).resolve()
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", str(here)],
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-n", "0", "-p", "no:cacheprovider",
+                           str(here)],
                           cwd=here.parents[2], env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     assert "passed" in proc.stdout
