@@ -1,12 +1,14 @@
-"""Convert the project's reference data (``shared/data``) into shipped vehicle files.
+"""Convert the project's reference data (``pipeline/reference_data``) into shipped vehicle files.
 
 The shipped vehicles in ``runtime/vehicles/`` were made once by this module from the
 JSON data sets and their READMEs (which say where every number comes from); the
 project owns the result. ``tests/pipeline/test_vehicle_sources.py`` re-runs the
-conversion when the shared data is present and checks the shipped files are what it
-gives today. Run it as::
+conversion and checks the shipped files are what it gives today. Run it from a
+checkout as::
 
-    python -m eclimb.pipeline.vehicle_sources ../shared/data runtime/vehicles
+    python -m eclimb.pipeline.vehicle_sources pipeline/reference_data runtime/vehicles
+
+(``pipeline/reference_data/README.md`` says where each data set comes from.)
 
 The decisions taken on top of the data (the ssto README's "How the project uses this
 data", the F-4 source choice) are written into each file's ``[provenance]``.
@@ -148,7 +150,7 @@ def _transonic_variant(cl: dict, cd: dict, variant: dict) -> tuple[list, list, l
 
 
 def convert_ssto(data: dict) -> dict:
-    """The shipped ``ssto`` from ``shared/data/ssto/ssto.json`` (version 2) and its README."""
+    """The shipped ``ssto`` from ``reference_data/ssto/ssto.json`` (version 2) and its README."""
     aero, ab, rk, prop, mass, env = (data[k] for k in ("aerodynamics", "airbreather", "rocket", "propellant", "mass", "envelope"))
     variant = aero["transonic_drag_rise_variant"]
     mach, cl, cd = _transonic_variant(aero["CL"], aero["CD"], variant)
@@ -397,7 +399,7 @@ def write_vehicles(shared_data: str | Path, out_dir: str | Path) -> dict[str, st
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("shared_data", help="the shared/data folder (holds f4/ and ssto/)")
+    parser.add_argument("shared_data", help="the reference data folder (holds f4/ and ssto/): pipeline/reference_data")
     parser.add_argument("out_dir", help="where to write NAME.toml (runtime/vehicles)")
     args = parser.parse_args(argv)
     for name in write_vehicles(args.shared_data, args.out_dir):

@@ -6,8 +6,8 @@ import pytest
 
 import eclimb
 
-#: The project's reference data, beside the checkout (absent on a fresh machine).
-SHARED_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+#: The project's reference data, in the checkout (the vehicles are converted from it).
+REFERENCE_DATA = Path(__file__).resolve().parents[1] / "pipeline" / "reference_data"
 
 
 @pytest.fixture(scope="session")
@@ -26,7 +26,6 @@ def f4():
 
 
 @pytest.fixture(scope="session")
-def shared_data():
-    if not SHARED_DATA.is_dir():
-        pytest.skip(f"the shared reference data is not here ({SHARED_DATA})")
-    return SHARED_DATA
+def reference_data():
+    assert REFERENCE_DATA.is_dir(), f"the reference data is missing from the checkout ({REFERENCE_DATA})"
+    return REFERENCE_DATA

@@ -1,4 +1,4 @@
-"""The shipped vehicle files are what the conversion of the shared data gives today."""
+"""The shipped vehicle files are what the conversion of pipeline/reference_data gives today."""
 
 from importlib import resources
 
@@ -8,8 +8,8 @@ from eclimb.pipeline.vehicle_sources import dump_toml, write_vehicles
 from eclimb.runtime.vehicle_file import parse_vehicle, tomllib
 
 
-def test_shipped_vehicle_files_match_the_conversion(shared_data):
-    texts = write_vehicles(shared_data, None)
+def test_shipped_vehicle_files_match_the_conversion(reference_data):
+    texts = write_vehicles(reference_data, None)
     folder = resources.files("eclimb.runtime.vehicles")
     for name, text in texts.items():
         shipped = folder.joinpath(f"{name}.toml").read_text(encoding="utf-8")
@@ -24,7 +24,7 @@ def test_toml_writer_round_trips():
         dump_toml({"x": float("nan")})
 
 
-def test_conversions_validate(shared_data):
-    for name, text in write_vehicles(shared_data, None).items():
+def test_conversions_validate(reference_data):
+    for name, text in write_vehicles(reference_data, None).items():
         content = parse_vehicle(tomllib.loads(text), name)
         assert content["name"] == name

@@ -13,18 +13,18 @@ from eclimb.runtime.constants import G_STANDARD
 
 # ---- F-4 (Bryson minimum-time-to-climb, Dymos tabulation) -------------------------------
 
-def test_f4_thrust_reproduces_table_nodes(f4, shared_data, atmosphere):
+def test_f4_thrust_reproduces_table_nodes(f4, reference_data, atmosphere):
     """At every node of the Dymos 10 x 10 table the bicubic gives the tabulated thrust."""
-    t = json.loads((shared_data / "f4" / "f4.json").read_text())["thrust_dymos"]
+    t = json.loads((reference_data / "f4" / "f4.json").read_text())["thrust_dymos"]
     M, H = np.meshgrid(t["axes"]["mach"], t["axes"]["altitude"], indexing="ij")
     T, _ = f4.airbreather_max_thrust(M, M * 300.0, H, 0.0, atmosphere(H))
     expected = np.maximum(np.array(t["values"]), 0.0)  # negative table thrust is clipped
     np.testing.assert_allclose(T, expected, rtol=1e-10, atol=1e-6)
 
 
-def test_f4_thrust_between_nodes_is_the_tensor_spline(f4, shared_data, atmosphere):
+def test_f4_thrust_between_nodes_is_the_tensor_spline(f4, reference_data, atmosphere):
     """Between nodes: scipy's interpolating bicubic spline of the same data (not-a-knot)."""
-    t = json.loads((shared_data / "f4" / "f4.json").read_text())["thrust_dymos"]
+    t = json.loads((reference_data / "f4" / "f4.json").read_text())["thrust_dymos"]
     spline = RectBivariateSpline(t["axes"]["mach"], t["axes"]["altitude"], np.array(t["values"]), kx=3, ky=3, s=0)
     rng = np.random.default_rng(0)
     M = rng.uniform(0.1, 1.8, 400)
@@ -51,9 +51,9 @@ def _dymos_fit(params, M):
     return cla, cd0, kap
 
 
-def test_f4_aero_reproduces_the_dymos_fits(f4, shared_data):
+def test_f4_aero_reproduces_the_dymos_fits(f4, reference_data):
     """At the samples exactly; between them within 5e-4 of the closed forms (PCHIP of 0.01-Mach samples)."""
-    fit = json.loads((shared_data / "f4" / "f4.json").read_text())["aero_dymos_fit"]
+    fit = json.loads((reference_data / "f4" / "f4.json").read_text())["aero_dymos_fit"]
     alpha = 0.07
     M_nodes = np.array(fit["sampled"]["CLa"]["axes"]["mach"])
     CL, CD = f4.aerodynamic_coefficients(M_nodes, alpha)
@@ -85,8 +85,8 @@ def test_f4_has_no_rocket_and_mach_limit(f4, atmosphere):
 # ---- ssto --------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def ssto_json(shared_data):
-    return json.loads((shared_data / "ssto" / "ssto.json").read_text())
+def ssto_json(reference_data):
+    return json.loads((reference_data / "ssto" / "ssto.json").read_text())
 
 
 def _p(table):
