@@ -162,9 +162,13 @@ def _phase_name(phase) -> str:
 
 
 def min_time_climb_problem(transcription: str = "radau", segments: int = 15, order: int = 3, maxiter: int = 500,
-                   tol: float = 1e-6):
+                           tol: float = 1e-6, end: Mapping[str, float] | None = None):
     """Bryson's minimum time to climb (the F-4 to 20 km, Mach 1, level) as Dymos' own
     example poses it, with scipy's SLSQP, set up: ``(problem, phase)``.
+
+    ``end`` changes the final boundary constraints (keys of :data:`MIN_TIME_CLIMB_END`:
+    ``h`` [m], ``mach`` [1], ``gam`` [rad]); the altitude bound is then the larger of
+    20 km and the end altitude. The start (and its mass) is set with the initial guess.
 
     The ODE is Dymos' (``dymos.examples.min_time_climb``, imported); the states are
     ``r h v gam m`` and the control ``alpha`` (deg), as :func:`set_dymos_guess` maps them
@@ -176,6 +180,11 @@ def min_time_climb_problem(transcription: str = "radau", segments: int = 15, ord
     import openmdao.api as om
     from dymos.examples.min_time_climb.min_time_climb_ode import MinTimeClimbODE
 
+    end = {**MIN_TIME_CLIMB_END, **(end or {})}
+    unknown = sorted(set(end) - set(MIN_TIME_CLIMB_END))
+    if unknown:
+        raise ValueError(f"end: unknown {unknown}; expected some of {sorted(MIN_TIME_CLIMB_END)}")
+    h_top = max(20000.0, float(end["h"]))
     p = om.Problem(reports=False)
     p.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=tol, disp=False)
     p.driver.declare_coloring(show_summary=False)
@@ -185,7 +194,7 @@ def min_time_climb_problem(transcription: str = "radau", segments: int = 15, ord
     phase.set_time_options(fix_initial=True, duration_bounds=(50, 400), duration_ref=100.0)
     phase.add_state("r", fix_initial=True, lower=0, upper=1.0e6, ref=1.0e3, defect_ref=1.0e3, units="m",
                     rate_source="flight_dynamics.r_dot")
-    phase.add_state("h", fix_initial=True, lower=0, upper=20000.0, ref=20000, defect_ref=20000, units="m",
+    phase.add_state("h", fix_initial=True, lower=0, upper=h_top, ref=20000, defect_ref=20000, units="m",
                     rate_source="flight_dynamics.h_dot", targets=["h"])
     phase.add_state("v", fix_initial=True, lower=10.0, ref=1.0e2, defect_ref=1.0e2, units="m/s",
                     rate_source="flight_dynamics.v_dot", targets=["v"])
@@ -198,10 +207,10 @@ def min_time_climb_problem(transcription: str = "radau", segments: int = 15, ord
     phase.add_parameter("S", val=49.2386, units="m**2", opt=False, targets=["S"])
     phase.add_parameter("Isp", val=1600.0, units="s", opt=False, targets=["Isp"])
     phase.add_parameter("throttle", val=1.0, opt=False, targets=["throttle"])
-    phase.add_boundary_constraint("h", loc="final", equals=MIN_TIME_CLIMB_END["h"], scaler=1.0e-3)
-    phase.add_boundary_constraint("aero.mach", loc="final", equals=MIN_TIME_CLIMB_END["mach"])
-    phase.add_boundary_constraint("gam", loc="final", equals=MIN_TIME_CLIMB_END["gam"])
-    phase.add_path_constraint(name="h", lower=100.0, upper=20000, ref=20000)
+    phase.add_boundary_constraint("h", loc="final", equals=end["h"], scaler=1.0e-3)
+    phase.add_boundary_constraint("aero.mach", loc="final", equals=end["mach"])
+    phase.add_boundary_constraint("gam", loc="final", equals=end["gam"])
+    phase.add_path_constraint(name="h", lower=100.0, upper=h_top, ref=20000)
     phase.add_path_constraint(name="aero.mach", lower=0.1, upper=1.8)
     phase.add_objective("time", loc="final", ref=1.0)
     p.model.linear_solver = om.DirectSolver()

@@ -24,7 +24,9 @@ import xarray as xr
 from .atmosphere import Atmosphere
 from .constants import EARTH_RADIUS, G_STANDARD
 from .eom import OBJECTIVES
-from .guidance import GUIDE_VARIABLES, PHASES, STOP_REASONS, Guide, Params, energy_state_prediction, fly_segment
+from .guidance import (GUIDE_VARIABLES, PHASES, STOP_REASONS, ZOOM_ALPHA_CAP, ZOOM_GAMMA, ZOOM_LEVEL, ZOOM_PULL,
+                       ZOOM_REAIM, ZOOM_SIZE, ZOOM_H, Guide, Params, energy_of, energy_state_prediction, fly_segment,
+                       guide_at, jump_at, next_jump, PAIR_DEP, PAIR_N1, PAIR_OK)
 from .mission import Mission, MissionError, default_mission, load_mission
 from .table import TableError, check_table, open_table, recorded_vehicle_file
 from .vehicle import Vehicle, load_vehicle, shipped_vehicles
@@ -62,8 +64,24 @@ TRANSITION_MODES = ("auto", "table", "track")
 _BUFFER_ROWS = 4096
 
 #: Arrival-speed tolerance of the terminal zoom's start search (the end is met within
-#: 2 m/s, METHOD §8). [m s-1]
+#: 2 m/s). [m s-1]
 _ZOOM_SPEED_TOLERANCE = 0.25
+
+#: The departures a flight tries from its own state before each transition (FlightSettings
+#: ``search``): departure energies ``E_d + f (Ē − E_d)`` around the table's E_d, then first-
+#: arc load factors n1 + dn around the table's (the other sign for a climb), each flown to
+#: the energy ``Ē + _DEPARTURE_COMMON (Ē − E_d)`` past the rejoin. [1]
+_DEPARTURE_OFFSETS = (-0.3, 0.0, 0.3)
+_DEPARTURE_N1 = (-0.1, 0.1)
+_DEPARTURE_COMMON = 1.5
+
+#: The terminal manoeuvres a flight tries (FlightSettings ``search``), as changes of the
+#: settings: the pull-up's load factor (a factor), its α cap [deg] and the push-over's
+#: level (added); the first is the settings' own.
+_ZOOM_CANDIDATES = ((1.0, 0.0, 0.0), (1.0, -1.0, 0.0), (0.75, 0.0, 0.0), (1.0, 0.0, 0.3))
+
+#: Step of the scan for the zoom's start energy, as a fraction of the end energy. [1]
+_ZOOM_SCAN_STEP = 0.02
 
 #: How far from an energy or orbit end's energy a flight may stop and be "ok" (the last
 #: step lands on it within a millimetre or so); farther is "end_missed". [m]
@@ -87,7 +105,12 @@ class FlightSettings(dict):
     """
 
     DEFAULTS = {"dt": 0.0, "omega": 0.15, "zeta": 0.8, "max_correction_deg": 10.0, "t_max": 20000.0,
-                "zoom_pull": 1.5, "zoom_level": 0.0, "zoom_start": 0.75}
+                "zoom_pull": 2.0, "zoom_level": -0.3, "zoom_start": 0.75, "zoom_alpha_cap_deg": 4.0,
+                "zoom_above": 0.05, "zoom_reaim": 0.01,
+                "search": True}
+
+    #: Settings that are switches (True or False); the others are numbers.
+    SWITCHES = ("search",)
 
     def __init__(self, **changes):
         unknown = sorted(set(changes) - set(self.DEFAULTS))
@@ -95,7 +118,11 @@ class FlightSettings(dict):
             raise ValueError(f"settings: unknown {unknown}; expected some of {sorted(self.DEFAULTS)}")
         super().__init__({**self.DEFAULTS, **changes})
         for key, value in self.items():
-            least = 0.0 if key in ("zoom_level", "dt") else math.ulp(0.0)
+            if key in self.SWITCHES:
+                if not isinstance(value, (bool, np.bool_)):
+                    raise ValueError(f"settings: {key}={value!r} must be True or False")
+                continue
+            least = -math.inf if key == "zoom_level" else 0.0 if key == "dt" else math.ulp(0.0)
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
                                                and value >= least):
                 raise ValueError(f"settings: {key}={value!r} must be a number {'>= 0' if least == 0 else '> 0'}")
@@ -484,7 +511,7 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0, *,
                 costs = []
                 for fly_pair in (False, True):
                     q = p._replace(fly_transitions=fly_pair)
-                    rec, n, reason, _ = _climb(guide, v.model, atm, q, y0, E1, np.zeros(4))
+                    rec, n, reason, _, _, _ = _climb(guide, v.model, atm, q, y0, E1, np.zeros(ZOOM_SIZE))
                     costs.append(rec[n - 1, 7] if STOP_REASONS[reason] == "end" else np.nan)
                 out["track_cost"][s, j, k], out["pair_cost"][s, j, k] = costs
                 out["choice_E0"][s, j, k], out["choice_E1"][s, j, k] = E0, E1
@@ -706,52 +733,220 @@ def _record(job: _Job) -> tuple:
     y0 = np.array([st.altitude_m, st.speed_m_s, math.radians(st.flight_path_angle_deg), st.mass_kg, 0.0, 0.0, 0.0])
     E_end = mission.end_energy(atm)
     end = mission.end
-    zoom = np.zeros(4)
     point = end.kind == "point"
-    if point:
-        zoom[:] = (1.0, end.altitude_m, s["zoom_pull"], s["zoom_level"])
-    rec, k, reason, oot = _climb(guide, model, atm, p, y0, E_end, zoom)
+    # a target point's climb goes on above the end energy: the zoom to it may start there
+    E_climb = min(E_end + s["zoom_above"] * E_end, float(guide.energy[-1])) if point else E_end
+    search = s if s["search"] else None
+    zoom_choice = None
+    rec, k, reason, oot, guide, choices = _climb(guide, model, atm, p, y0, E_climb, np.zeros(ZOOM_SIZE), search)
     status = STOP_REASONS[reason]
-    if point and status == "end":
-        k, reason, oot = _terminal(guide, model, atm, p, rec, k, zoom, E_end, mission, s, oot)
+    if point and (status == "end" or np.max(rec[:k, 8]) >= E_end):
+        k, reason, oot, zoom_choice = _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot)
         status = STOP_REASONS[reason] if reason >= 0 else "terminal_unreachable"
     rec = rec[:k]
     es = energy_state_prediction(guide, float(rec[0, 8]), float(rec[-1, 8]), float(rec[0, 4]), 500)
-    return rec, ("ok" if status == "end" else status), oot, E_end, es
+    flown = {"search": bool(s["search"]), "departures": choices, "terminal": zoom_choice,
+             "rejoin_dh": _rejoin_offsets(guide, model, atm, p, rec)}
+    return rec, ("ok" if status == "end" else status), oot, E_end, es, flown
 
 
-def _climb(guide, model, atm, p, y0, E_stop, zoom):
-    """Fly from the start to E_stop, growing the record buffer as the flight needs."""
+def _rejoin_offsets(guide, model, atm, p, rec) -> list:
+    """h − h* of the joined branch where each flown transition's rejoin ends (the first
+    row tracked after it). [m]"""
+    phase = rec[:, _REC.index("phase")]
+    ends = np.flatnonzero((phase[1:] == 0) & (phase[:-1] == 2)) + 1
+    gd = np.zeros(9)
+    out = []
+    for i in ends:
+        r = rec[i]
+        if guide_at(guide, r[8], r[4], int(r[16]), gd):
+            out.append(float(r[1] - gd[0]))
+    return out
+
+
+def _climb(guide, model, atm, p, y0, E_stop, zoom, search=None):
+    """Fly from the start to E_stop, growing the record buffer as the flight needs.
+
+    With ``search`` (:class:`FlightSettings`), each transition's departure is chosen from
+    the aircraft's own state (:func:`_choose_departure`) before it is flown. Returns
+    (records, rows, reason, first row outside the table, the guide flown at the end,
+    the departures chosen)."""
     rec = np.empty((_BUFFER_ROWS, len(_REC)))
     k, y, t, phase, passed, flying, alpha, oot = 0, y0, 0.0, 0, 0, -1, 0.0, -1
+    searched = 0  # bit mask of the jump slots whose departure was chosen
+    choices = []
     while True:
+        E_seg, slot = E_stop, -1
+        if search is not None and phase == 0:
+            slot, Ebar, kind, row = next_jump(guide, y[3], passed)
+            if slot >= 0 and row[PAIR_OK] > 0.5 and not (searched >> slot) & 1:
+                E_pre = row[PAIR_DEP] + _DEPARTURE_OFFSETS[0] * (Ebar - row[PAIR_DEP]) - 1.0
+                if energy_of(y[0], y[1], p.radius, p.flat_earth) < E_pre < E_stop:
+                    E_seg = E_pre
+                else:
+                    slot = -1
+            else:
+                slot = -1
         k, reason, phase, passed, alpha, o, flying = fly_segment(guide, model, atm.table, p, y, t, phase, passed,
-                                                                 flying, alpha, E_stop, zoom, rec, k)
+                                                                 flying, alpha, E_seg, zoom, rec, k)
         if o >= 0 and oot < 0:
             oot = o
-        if STOP_REASONS[reason] != "buffer_full":
-            return rec, k, reason, oot
-        # go on from the last row written (the state before the step not taken)
+        if STOP_REASONS[reason] == "buffer_full":
+            # go on from the last row written (the state before the step not taken)
+            rec = np.concatenate([rec, np.empty_like(rec)])
+        elif slot >= 0 and reason == 0:
+            searched |= 1 << slot
+            k, guide, choice = _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom)
+            if choice is not None:
+                choices.append(choice)
+        else:
+            return rec, k, reason, oot, guide, choices
         k -= 1
         y, t, alpha = rec[k, 1:8].copy(), rec[k, 0], rec[k, 9]
         phase, passed, flying = int(rec[k, 14]), int(rec[k, 16]), int(rec[k, 18])
-        rec = np.concatenate([rec, np.empty_like(rec)])
 
 
-def _terminal(guide, model, atm, p, rec, k, zoom, E_end, mission, s, oot):
-    """The terminal zoom to a target point, started at the energy E_z where the arrival
-    speed at the target altitude equals the target's: a scan of E_z between
-    ``zoom_start`` × E_end and E_end, then Illinois iterations on the bracket. Each trial
-    continues the climb from the recorded row below E_z to E_z exactly, then flies the
-    zoom."""
+def _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom):
+    """The transition of jump ``slot`` flown from the aircraft's state at row k − 1: the
+    departure energies :data:`_DEPARTURE_OFFSETS` around the table's with its n1, then
+    the first-arc load factors :data:`_DEPARTURE_N1` around it at the best of those, each
+    flown to a common energy past the rejoin; the cheapest there (cost, back on the
+    branch) is kept. Returns (rows, the guide with the chosen departure, what was chosen,
+    or None where no candidate rejoined)."""
+    start = rec[k - 1]
+    Ebar, kind, row = jump_at(guide, slot, start[4])
+    dep0, n1_0 = row[PAIR_DEP], row[PAIR_N1]
+    span = Ebar - dep0
+    E_common = min(Ebar + _DEPARTURE_COMMON * span, E_stop)
+    trial = np.empty((_BUFFER_ROWS, len(_REC)))
+    best = None
+    tried = 0
+
+    def fly(f, n1):
+        nonlocal best, tried
+        if not (n1 < 1.0 if kind != 2 else n1 > 1.0):
+            return
+        pairs = guide.pairs.copy()
+        pairs[slot, :, PAIR_DEP] = dep0 + f * span
+        pairs[slot, :, PAIR_N1] = n1
+        g = guide._replace(pairs=pairs)
+        n, reason, phase, passed, _, _, _ = fly_segment(g, model, atm.table, p, start[1:8].copy(), start[0], 0,
+                                                        int(start[16]), -1, start[9], E_common, zoom, trial, 0)
+        tried += 1
+        if reason == 0 and phase == 0 and (passed >> slot) & 1 and (best is None or trial[n - 1, 7] < best[0]):
+            best = (trial[n - 1, 7], g, trial[:n].copy(), f, n1)
+
+    for f in _DEPARTURE_OFFSETS:
+        fly(f, n1_0)
+    f_best = best[3] if best is not None else 0.0
+    for dn in _DEPARTURE_N1:
+        fly(f_best, n1_0 + (dn if kind != 2 else -dn))
+    if best is None:
+        return k, guide, None
+    _, g, rows, f, n1 = best
+    m = min(rows.shape[0], rec.shape[0] - (k - 1))
+    rec[k - 1:k - 1 + m] = rows[:m]
+    return k - 1 + m, g, {"slot": slot, "depart_E": dep0 + f * span, "n1": n1, "table_depart_E": dep0,
+                          "table_n1": n1_0, "tried": tried}
+
+
+def _zoom_parameters(mission: Mission, atm, s: FlightSettings, pull: float, alpha_cap_deg: float,
+                     level: float) -> np.ndarray:
+    """The terminal manoeuvre's parameter array of :func:`~eclimb.runtime.guidance.fly_segment`."""
+    zoom = np.zeros(ZOOM_SIZE)
+    zoom[ZOOM_H] = mission.end.altitude_m
+    zoom[ZOOM_GAMMA] = math.radians(mission.end.flight_path_angle_deg or 0.0)
+    zoom[ZOOM_PULL] = pull
+    zoom[ZOOM_ALPHA_CAP] = math.radians(alpha_cap_deg)
+    zoom[ZOOM_LEVEL] = level
+    zoom[ZOOM_REAIM] = s["zoom_reaim"]
+    return zoom
+
+
+def _zoom_start(miss, E_lo: float, E_hi: float, dE: float, guess: tuple | None):
+    """The zoom's start energy: the latest root of ``miss(E_z)`` (the arrival speed's
+    miss, which grows with E_z: a later start carries more energy) in [E_lo, E_hi].
+
+    Without a guess, a scan down from E_hi in steps dE to the first sign change; with one
+    (another manoeuvre's root and the miss's slope there), a secant step from it. Then
+    Illinois iterations (secant steps where there is no bracket). Returns (E_z, its
+    miss, the slope of the miss there [m s-1 / m]): the least miss seen; E_z None where
+    no trial flew."""
+    seen = []
+
+    def f(E):
+        E = min(max(E, E_lo), E_hi)
+        x = miss(E)
+        if math.isfinite(x):
+            seen.append((abs(x), E, x))
+        return E, x
+
+    if guess is None:
+        b, fb = f(E_hi)
+        a, fa = b, fb
+        while a > E_lo and not (math.isfinite(fa) and fa < 0.0 and math.isfinite(fb) and fb > 0.0):
+            b, fb = a, fa
+            a, fa = f(a - dE)
+    else:
+        E0, slope = guess
+        a, fa = f(E0)
+        b, fb = (f(E0 - fa / slope) if math.isfinite(fa) else (a, fa))
+        if b < a:
+            a, fa, b, fb = b, fb, a, fa
+    side = 0
+    for _ in range(30):
+        if not seen or min(seen)[0] < _ZOOM_SPEED_TOLERANCE or not (math.isfinite(fa) and math.isfinite(fb)) \
+                or fa == fb or a == b:
+            break
+        bracket = fa < 0.0 < fb
+        c, fc = f((a * fb - b * fa) / (fb - fa))
+        if not math.isfinite(fc):
+            break
+        if not bracket:  # secant steps until the root is bracketed
+            a, fa, b, fb = (a, fa, c, fc) if abs(fb) > abs(fa) else (b, fb, c, fc)
+            if b < a:
+                a, fa, b, fb = b, fb, a, fa
+            continue
+        if fc < 0.0:
+            a, fa = c, fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        else:
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+    if not seen:
+        return None, math.nan, math.nan
+    _, E, x = min(seen)
+    pts = sorted(seen, key=lambda q: abs(q[1] - E))[:2]
+    slope = (pts[1][2] - pts[0][2]) / (pts[1][1] - pts[0][1]) if len(pts) == 2 and pts[1][1] != pts[0][1] \
+        else math.nan
+    return E, x, (slope if slope > 0.0 else math.nan)
+
+
+def _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot):
+    """The terminal manoeuvre to a target point (docs/method.md, the terminal manoeuvre):
+    leave the path at the energy E_z, pull up at a load factor with the angle of attack
+    capped, then fly the arc that levels at the target's altitude and path angle
+    (re-aimed as it goes). E_z is the latest root of the arrival speed's miss
+    (:func:`_zoom_start`) between ``zoom_start`` × E_end and the climb's last energy,
+    which lies above E_end (the zoom may lose energy). Each trial continues the climb
+    from the recorded row below E_z to E_z exactly, then flies the manoeuvre. With
+    ``search``, the pull-up's load factor, α cap and push-over level are chosen among a
+    few (:data:`_ZOOM_CANDIDATES`, each with its own E_z) by the cost at the end, among
+    those that meet the end's tolerances. Returns (rows, reason, first row outside the
+    table, what was chosen)."""
     target_V = mission.end_speed(atm)
     E_rows = rec[:k, 8]
     E_lo = max(E_rows[0], s["zoom_start"] * E_end)
-    if not E_rows[-1] > E_lo:
-        return k, -1, oot
+    E_hi = float(np.max(E_rows))
+    if not E_hi > E_lo:
+        return k, -1, oot, None
     trial = np.empty((_BUFFER_ROWS, len(_REC)))
 
-    def shoot(E_z):
+    def shoot(zoom, E_z):
         below = np.flatnonzero(E_rows <= E_z)  # E is not monotonic through a transition
         i = int(below[-1]) if below.size else 0
         row = rec[i]
@@ -769,54 +964,41 @@ def _terminal(guide, model, atm, p, rec, k, zoom, E_end, mission, s, oot):
                                                  -1, alpha, math.inf, zoom, trial, n0 - 1)
         if reason != 0:
             return math.nan, i, 0, -1
-        o = o1 if o1 >= 0 else o2
-        return trial[n1 - 1, 2] - target_V, i, n1, o
+        return trial[n1 - 1, 2] - target_V, i, n1, (o1 if o1 >= 0 else o2)
 
-    grid = np.linspace(E_lo, E_rows[-1], 5)
-    f = np.array([shoot(E)[0] for E in grid])
-    ok = np.isfinite(f)
-    change = np.flatnonzero(ok[:-1] & ok[1:] & (np.sign(f[:-1]) != np.sign(f[1:])))
-    if change.size:
-        a, b = grid[change[0]], grid[change[0] + 1]
-        fa, fb = f[change[0]], f[change[0] + 1]
-        best_E, best_f = (a, fa) if abs(fa) < abs(fb) else (b, fb)
-        side = 0
-        for _ in range(30):
-            if abs(best_f) < _ZOOM_SPEED_TOLERANCE:
-                break
-            c = (a * fb - b * fa) / (fb - fa)
-            fc = shoot(c)[0]
-            if not np.isfinite(fc):
-                break
-            if abs(fc) < abs(best_f):
-                best_E, best_f = c, fc
-            if np.sign(fc) == np.sign(fa):
-                a, fa = c, fc
-                if side == 1:
-                    fb *= 0.5
-                side = 1
-            else:
-                b, fb = c, fc
-                if side == -1:
-                    fa *= 0.5
-                side = -1
-    else:  # no sign change: the start with the least miss
-        cand = np.flatnonzero(ok)
-        if cand.size == 0:
-            return k, -1, oot
-        best_E = grid[cand[np.argmin(np.abs(f[cand]))]]
-    miss, i, n, o = shoot(best_E)
-    if not np.isfinite(miss):
-        return k, -1, oot
+    cands = _ZOOM_CANDIDATES if s["search"] else _ZOOM_CANDIDATES[:1]
+    dE = _ZOOM_SCAN_STEP * E_end
+    best = None  # (rank, cost, rows, i, o, candidate)
+    guess = None
+    for pull, cap, level in cands:
+        zoom = _zoom_parameters(mission, atm, s, s["zoom_pull"] * pull, s["zoom_alpha_cap_deg"] + cap,
+                                s["zoom_level"] + level)
+        E_z, x, slope = _zoom_start(lambda E: shoot(zoom, E)[0], E_lo, E_hi, dE, guess)
+        if E_z is None:
+            continue
+        if guess is None and math.isfinite(slope):
+            guess = (E_z, slope)
+        miss, i, n, o = shoot(zoom, E_z)
+        end = trial[n - 1]
+        met = (abs(end[1] - mission.end.altitude_m) <= 50.0 and abs(miss) <= 2.0
+               and abs(end[3] - zoom[ZOOM_GAMMA]) <= math.radians(0.5))
+        rank = (0 if met else 1, end[7] if met else abs(miss))
+        if best is None or rank < best[0]:
+            best = (rank, trial[:n].copy(), i, o, dict(zoom_pull=zoom[ZOOM_PULL], zoom_alpha_cap_deg=
+                                                       math.degrees(zoom[ZOOM_ALPHA_CAP]), zoom_level=zoom[ZOOM_LEVEL],
+                                                       zoom_start_E=E_z, tried=len(cands)))
+    if best is None:
+        return k, -1, oot, None
+    _, rows, i, o, chosen = best
     # the trial's first row is row i itself (its start state)
-    m = min(n, rec.shape[0] - i)
-    rec[i:i + m] = trial[:m]
+    m = min(rows.shape[0], rec.shape[0] - i)
+    rec[i:i + m] = rows[:m]
     if o >= 0 and oot < 0:
         oot = i + o
-    return i + m, 0, oot
+    return i + m, 0, oot, chosen
 
 
-def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es: tuple) -> dict:
+def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es: tuple, flown: dict) -> dict:
     """The summary attributes of a flight."""
     mission, table, atm = job.mission, job.guidance.table, job.guidance.atmosphere
     t = rec[:, 0]
@@ -865,6 +1047,24 @@ def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
     # the choice made at each jump passed: its transition flown, or tracked straight through
     attrs["transitions_flown"] = int(np.sum((phases[1:] == 1) & (phases[:-1] != 1)) + (phases[0] == 1))
     attrs["jumps_tracked_through"] = bin(int(last[_REC.index("passed")])).count("1") - attrs["transitions_flown"]
+    # what the run-time searches chose, and why
+    attrs["searches"] = int(flown["search"])
+    if flown["rejoin_dh"]:
+        attrs["rejoin_dh_max"] = float(max(flown["rejoin_dh"], key=abs))
+    if attrs["transitions_flown"]:
+        if flown["departures"]:
+            attrs["departure"] = "; ".join(
+                f"jump {c['slot']}: from the aircraft's state at E_d {c['depart_E']:.0f} m with n1 {c['n1']:.2f} "
+                f"(table {c['table_depart_E']:.0f} m, {c['table_n1']:.2f}): the cheapest of {c['tried']} tried"
+                for c in flown["departures"])
+        else:
+            attrs["departure"] = "the table's (depart_E, n1, n2: the paper's V-bar matching)"
+    z = flown["terminal"]
+    if z is not None:
+        attrs["terminal"] = (f"pull-up {z['zoom_pull']:.2f} g capped at alpha {z['zoom_alpha_cap_deg']:.1f} deg, "
+                             f"push-over from level {z['zoom_level']:.2f}, from E {z['zoom_start_E']:.0f} m: "
+                             + (f"the cheapest of {z['tried']} tried meeting the end" if z["tried"] > 1
+                                else "the settings' (no search)"))
     return attrs
 
 
@@ -881,7 +1081,8 @@ _PHASE_ATTRS = {"long_name": "guidance phase", "flag_values": np.arange(len(PHAS
                 "flag_meanings": " ".join(PHASES)}
 
 
-def _dataset(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es: tuple) -> xr.Dataset:
+def _dataset(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es: tuple,
+             flown: dict) -> xr.Dataset:
     data = _columns(job, rec)
     variables = {name: ("t", data[name], {"units": units, "long_name": long_name})
                  for name, (units, long_name) in TRAJECTORY_VARIABLES.items()}
@@ -894,7 +1095,7 @@ def _dataset(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
     title = (f"Trajectory of {job.mission.vehicle} flown with its energy-state table ({objective} objective, "
              f"K = {job.mission.K_kg_m3:g} kg m-3)")
     attrs = {**cf_attributes(title, "eclimb.fly"),
-             **with_units(_summary(job, rec, status, oot, E_end, es), flight_summary_units(objective))}
+             **with_units(_summary(job, rec, status, oot, E_end, es, flown), flight_summary_units(objective))}
     return xr.Dataset(variables, coords={"t": ("t", rec[:, 0], {"units": "s", "long_name": "time"})}, attrs=attrs)
 
 
@@ -976,7 +1177,7 @@ _BATCH_NUMBERS = ("final_time", "fuel_used", "fuel_volume_used", "cost", "energy
                   "energy_state_cost", "end_error_altitude", "end_error_speed", "end_error_flight_path_angle",
                   "end_error_energy", "insertion_altitude_remaining", "insertion_speed_remaining",
                   "insertion_flight_path_angle", "out_of_table", "out_of_table_time", "out_of_table_energy",
-                  "transitions_flown", "jumps_tracked_through")
+                  "transitions_flown", "jumps_tracked_through", "rejoin_dh_max")
 _BATCH_ALWAYS = ("final_time", "fuel_used", "fuel_volume_used", "cost", "energy_state_time", "energy_state_fuel",
                  "energy_state_cost", "out_of_table", "transitions_flown", "jumps_tracked_through")
 

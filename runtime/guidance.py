@@ -41,7 +41,7 @@ _EDOT_TAU = 2.0
 
 #: Transition columns of :attr:`Guide.pairs`: whether the pair flies (1) or not (0), n1,
 #: n2, departure energy, V̄, rejoin energy.
-_OK, _N1, _N2, _DEP, _VBAR, _REJ = range(6)
+PAIR_OK, PAIR_N1, PAIR_N2, PAIR_DEP, PAIR_VBAR, PAIR_REJ = range(6)
 
 
 class Guide(NamedTuple):
@@ -52,7 +52,7 @@ class Guide(NamedTuple):
     values: np.ndarray  #: (7, 2, n_e, n_m) GUIDE_VARIABLES per stored maximum
     jump_E: np.ndarray  #: (n_s, n_m) Ē of each jump slot at each mass node, NaN: none [m]
     jump_kind: np.ndarray  #: (n_s, n_m) 1 dive, 2 climb, 0 none
-    pairs: np.ndarray  #: (n_s, n_m, 6) the transition flown at each jump (see _OK ...)
+    pairs: np.ndarray  #: (n_s, n_m, 6) the transition flown at each jump (see PAIR_OK ...)
 
 
 class Params(NamedTuple):
@@ -260,12 +260,12 @@ def jump_at(g, s, m):
     kind = g.jump_kind[s, j] if g.jump_kind[s, j] > 0 else g.jump_kind[s, j + 1]
     a = g.pairs[s, j]
     b = g.pairs[s, j + 1]
-    if a[_OK] > 0.5 and b[_OK] > 0.5 and a[_N1] == b[_N1] and a[_N2] == b[_N2]:
+    if a[PAIR_OK] > 0.5 and b[PAIR_OK] > 0.5 and a[PAIR_N1] == b[PAIR_N1] and a[PAIR_N2] == b[PAIR_N2]:
         return e, kind, (1.0, a[1] + (b[1] - a[1]) * wm, a[2] + (b[2] - a[2]) * wm, a[3] + (b[3] - a[3]) * wm,
                          a[4] + (b[4] - a[4]) * wm, a[5] + (b[5] - a[5]) * wm)
-    if a[_OK] > 0.5 and wm < 0.5:
+    if a[PAIR_OK] > 0.5 and wm < 0.5:
         return e, kind, (a[0], a[1], a[2], a[3], a[4], a[5])
-    if b[_OK] > 0.5 and wm >= 0.5:
+    if b[PAIR_OK] > 0.5 and wm >= 0.5:
         return e, kind, (b[0], b[1], b[2], b[3], b[4], b[5])
     return e, kind, none
 
@@ -287,6 +287,57 @@ def next_jump(g, m, passed):
             best, best_E = s, e
     e, kind, row = jump_at(g, best, m)
     return best, best_E, kind, row
+
+
+# --------------------------------------------------------------------------------------
+# The terminal manoeuvre
+
+#: Entries of the terminal manoeuvre's parameter array (``zoom`` of :func:`fly_segment`).
+ZOOM_H, ZOOM_GAMMA, ZOOM_PULL, ZOOM_ALPHA_CAP, ZOOM_LEVEL, ZOOM_REAIM = range(6)
+ZOOM_SIZE = 6
+
+#: How far beyond n2 (as a fraction of n2 − 1) the rejoin's arc may pull. [1]
+_REJOIN_MARGIN = 0.2
+
+#: The rejoin's load factor is re-aimed until the speed change left to the branch has
+#: fallen to this fraction of its value at the rejoin's start, then held. [1]
+_REJOIN_REAIM = 0.3
+
+#: Steepest pull-up: the push-over starts here whatever its load factor. [rad]
+_ZOOM_STEEPEST = math.radians(75.0)
+
+@jit
+def arc_load_factor(V, gamma, V_f, gamma_f):
+    """The constant load factor of an arc from (V, γ) that reaches the path angle γ_f at
+    the speed V_f where thrust balances drag: ``n = (V cos γ − V_f cos γ_f)/(V − V_f)``.
+
+    With T = D, dV/dt = −g sin γ and dγ/dt = g (n − cos γ)/V (flat, non-rotating
+    Earth), so d/dt [V (cos γ − n)] = 0: the arc keeps V (cos γ − n) (docs/method.md,
+    the terminal manoeuvre and the rejoin). Where V_f ≈ V the ratio is 0/0: its sign is
+    kept and the load-factor limits clip it. [1]
+    """
+    den = V - V_f
+    if abs(den) < 1e-6:
+        den = 1e-6 if den >= 0.0 else -1e-6
+    return (V * math.cos(gamma) - V_f * math.cos(gamma_f)) / den
+
+
+@jit
+def rejoin_load_factor(h, V, gamma, h_b, gamma_b, grav):
+    """The load factor of the constant-load-factor arc from (h, V, γ) that joins a branch
+    at altitude h_b and path angle γ_b, energy conserved (thrust ≈ drag): it ends at the
+    speed V_b = √(V² + 2 g (h − h_b)). [1]"""
+    V2 = V * V + 2.0 * grav * (h - h_b)
+    if V2 <= 0.0:
+        return math.inf if h_b > h else -math.inf
+    return arc_load_factor(V, gamma, math.sqrt(V2), gamma_b)
+
+
+@jit
+def _speed_change_to(h, V, h_b, grav):
+    """|V_b − V|: the speed change of an arc from (h, V) to the altitude h_b, energy
+    conserved. [m s-1]"""
+    return abs(math.sqrt(max(V * V + 2.0 * grav * (h - h_b), 0.0)) - V)
 
 
 # --------------------------------------------------------------------------------------
@@ -437,11 +488,17 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
         Angle of attack to start the α search from. [rad]
     E_stop : float
         Stop where the energy reaches this (landing on it with a partial step). [m]
-    zoom : ndarray, shape (4,)
-        The terminal manoeuvre, flown in phase ``terminal`` (``phase0`` = 3): target
-        altitude ``zoom[1]``; a pull-up at the constant load factor ``zoom[2]`` until the
-        load factor needed to level off at the target altitude on a circular arc falls
-        to ``zoom[3]``, then that arc; stops at the target altitude. [-, m, 1, 1]
+    zoom : ndarray, shape (ZOOM_SIZE,)
+        The terminal manoeuvre, flown in phase ``terminal`` (``phase0`` = 3), see
+        the target altitude ``zoom[ZOOM_H]`` and path angle
+        ``zoom[ZOOM_GAMMA]``, the pull-up's load factor ``zoom[ZOOM_PULL]`` and angle-of-
+        attack cap ``zoom[ZOOM_ALPHA_CAP]``, the level ``zoom[ZOOM_LEVEL]`` of the
+        push-over's load factor (:func:`rejoin_load_factor` to the target) at which the
+        pull-up ends, and the fraction ``zoom[ZOOM_REAIM]`` of the speed change left to
+        the target altitude below which the
+        push-over's load factor is held (above it re-aimed every step: thrust and drag
+        do not quite balance; near the end the ratio is 0/0); it stops where γ falls
+        through the target's angle. [m, rad, 1, rad, 1, 1]
     rec : ndarray, shape (n_rec, 19)
         Records: t, h, V, γ, m, range, volume, cost, E, α, π_a, π_r, n, q, phase,
         out-of-table, the passed-jumps mask, Mach, the slot being flown.
@@ -474,7 +531,11 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     n_rec = rec.shape[0]
     dt_full = p.dt
     reason = 0
-    pulled = False
+    pushing = False
+    dV_rejoin = 0.0
+    n_hold = 1.0
+    n_push = 1.0
+    dV_push = 0.0
     E_best = -math.inf
     t_best = t0
     Edot = math.nan
@@ -520,24 +581,57 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
             Edot = Edot_now
         else:
             Edot += min(dt_full / _EDOT_TAU, 1.0) * (Edot_now - Edot)
-        if phase == 2:
-            # the rejoin: γ has crossed the joined branch's path angle (rising through it
-            # after a dive's pull-up, falling after a climb's push-over): track from here
+        n_rejoin = 1.0
+        if phase == 1 or phase == 2:
             Ebar, kind, row = jump_at(g, flying, m)
-            d0 = gamma - _branch_angle(g, model, atm, p, y, alpha, passed, gd_branch)
-            if kind == 0 or (kind != 2 and d0 >= 0.0) or (kind == 2 and d0 <= 0.0):
-                phase = 0
+            if (passed >> flying) & 1:
+                # past Ē: the arc that joins the new branch (its h*, γ*) from here, and
+                # whether it is time for it (it needs n2) or done (γ through γ*)
+                gamma_b = _branch_angle(g, model, atm, p, y, alpha, passed, gd_branch)
+                dive = kind != 2
+                if phase == 2 and (kind == 0 or (gamma >= gamma_b if dive else gamma <= gamma_b)):
+                    phase = 0
+                else:
+                    # the branch where the arc will end: h* there, the energy having changed
+                    # at its rate over the arc's remaining time
+                    n_arc = row[PAIR_N2] if phase == 1 else n_hold
+                    tau = abs(gamma_b - gamma) * V / (grav * max(abs(n_arc - math.cos(gamma)), 0.05))
+                    h_b = gd[0] + gd[1] * Edot * tau
+                    n_rejoin = rejoin_load_factor(h, V, gamma, h_b, gamma_b, grav)
+                    dV = _speed_change_to(h, V, h_b, grav)
+                    if phase == 1 and (n_rejoin >= row[PAIR_N2] if dive else n_rejoin <= row[PAIR_N2]):
+                        phase = 2
+                        dV_rejoin = dV
+                        n_hold = n_rejoin
+                    if phase == 2 and dV > _REJOIN_REAIM * dV_rejoin:
+                        n_hold = n_rejoin  # re-aimed while far from the branch, then held (0/0 there)
         # the guidance of the phase
         n_cmd = 1.0
+        alpha_cap = math.inf
         if phase == 3:
-            dh = zoom[1] - h
-            need = math.cos(gamma) - V * V * (1.0 - math.cos(gamma)) / (grav * dh) if dh > 1.0 else -1.0
-            if not pulled and need <= zoom[3] and gamma > 0.0:
-                pulled = True
-            n_cmd = need if pulled else zoom[2]
-        elif phase == 1 or phase == 2:
-            Ebar, kind, row = jump_at(g, flying, m)
-            n_cmd = row[_N1] if phase == 1 else row[_N2]
+            # the arc that levels at the target's altitude and path angle from here
+            n_req = rejoin_load_factor(h, V, gamma, zoom[ZOOM_H], zoom[ZOOM_GAMMA], grav)
+            dV = _speed_change_to(h, V, zoom[ZOOM_H], grav)
+            if not pushing and (n_req <= zoom[ZOOM_LEVEL] or gamma > _ZOOM_STEEPEST or h >= zoom[ZOOM_H]):
+                pushing = True
+                dV_push = dV
+                n_push = n_req
+            if pushing:
+                # re-aimed while far from the target (thrust and drag do not quite
+                # balance), then held: near the end the ratio is 0/0
+                if dV > zoom[ZOOM_REAIM] * dV_push:
+                    n_push = n_req
+                n_cmd = min(n_push, 1.0)
+            else:
+                n_cmd = zoom[ZOOM_PULL]
+                alpha_cap = zoom[ZOOM_ALPHA_CAP]
+        elif phase == 1:
+            n_cmd = row[PAIR_N1]
+        elif phase == 2:
+            # the predicted pull-up (push-over after a climb), re-aimed every step, no
+            # harder than a little beyond n2
+            n_cap = 1.0 + (row[PAIR_N2] - 1.0) * (1.0 + _REJOIN_MARGIN)
+            n_cmd = min(max(n_hold, 1.0), n_cap) if kind != 2 else max(min(n_hold, 1.0), n_cap)
         else:
             # where the table's path runs on the ground, keep a little above it: a tracking
             # law undershoots its reference by a metre or so
@@ -552,6 +646,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
             n_cmd = track_load_factor(h, V, gamma, h_ref, gamma_ref, grav, p)
         n_cmd = min(max(n_cmd, model.load_factor_min), model.load_factor_max)
         alpha = alpha_warm(model, atm, h, V, m, pa, pr, n_cmd, alpha, p.radius, p.flat_earth)
+        alpha = min(alpha, alpha_cap)
         # one step with the controls held; the state it starts from is the record
         dt = dt_full
         fo_k1 = _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, ynew)
@@ -568,32 +663,30 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
             event = 1
         if phase == 0 and p.fly_transitions:
             slot, Ebar, kind, row = next_jump(g, m, passed)
-            if slot >= 0 and row[_OK] > 0.5 and E < row[_DEP] <= E_new and E_new < Ebar:
-                f = (row[_DEP] - E) / (E_new - E)
+            if slot >= 0 and row[PAIR_OK] > 0.5 and E < row[PAIR_DEP] <= E_new and E_new < Ebar:
+                f = (row[PAIR_DEP] - E) / (E_new - E)
                 if f < frac:
                     frac, event = f, 2
-        elif phase == 1:
+        elif phase == 1 and not (passed >> flying) & 1:
             Ebar, kind, row = jump_at(g, flying, m)
             if E < Ebar <= E_new:
                 f = (Ebar - E) / (E_new - E)
                 if f < frac:
                     frac, event = f, 3
         elif phase == 3:
-            # the end: the target altitude reached, or the apex (γ through 0) short of it
+            # the end: γ falls through the target's angle in the push-over
             event = 0
             frac = math.inf
-            dh0 = zoom[1] - h
-            dh1 = zoom[1] - ynew[0]
-            if dh0 > 0.0 and dh1 <= 0.0:
-                frac, event = dh0 / (dh0 - dh1), 5
-            elif pulled and gamma > 0.0 and ynew[2] <= 0.0:
-                frac, event = gamma / (gamma - ynew[2]), 5
+            d0 = gamma - zoom[ZOOM_GAMMA]
+            d1 = ynew[2] - zoom[ZOOM_GAMMA]
+            if pushing and d0 > 0.0 and d1 <= 0.0:
+                frac, event = d0 / (d0 - d1), 5
         if event > 0:
             frac = min(max(frac, 0.0), 1.0)
             _rk4(y, alpha, pa, pr, model, atm, p, dt * frac, k1, k2, k3, k4, tmp, ynew)
             if event == 1 or event == 2 or event == 3:
                 # an energy event: secant steps on the fraction until E lands on it
-                E_target = E_stop if event == 1 else (row[_DEP] if event == 2 else Ebar)
+                E_target = E_stop if event == 1 else (row[PAIR_DEP] if event == 2 else Ebar)
                 f_prev, E_prev = 0.0, E
                 for _ in range(4):
                     E_part = energy_of(ynew[0], ynew[1], p.radius, p.flat_earth)
@@ -614,8 +707,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
         if event == 2:
             phase = 1
             flying = slot
-        elif event == 3:
-            phase = 2
+        elif event == 3:  # Ē: the new branch's guidance from here (the rejoin follows)
             passed |= 1 << flying
         elif phase == 0:
             # passing jumps while tracking through them

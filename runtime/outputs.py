@@ -61,6 +61,8 @@ FLIGHT_SUMMARY_UNITS = {
     "energy_state_fuel": "kg",
     "transitions_flown": "1",
     "jumps_tracked_through": "1",
+    "searches": "1",
+    "rejoin_dh_max": "m",
 }
 
 #: Units (CF) of a closure's (:func:`~eclimb.runtime.sizing.close_vehicle`) attributes.

@@ -101,9 +101,9 @@ def _short_of_the_end(monkeypatch):
     """The climb kernel stops half-way and says it reached the end (the false "ok")."""
     real = flight._climb
 
-    def climb(guide, model, atm, p, y0, E_stop, zoom):
-        rec, k, reason, oot = real(guide, model, atm, p, y0, E_stop, zoom)
-        return rec, max(k // 2, 2), reason, oot
+    def climb(*args):
+        rec, k, reason, oot, guide, choices = real(*args)
+        return rec, max(k // 2, 2), reason, oot, guide, choices
 
     monkeypatch.setattr(flight, "_climb", climb)
 
