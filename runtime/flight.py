@@ -107,7 +107,7 @@ class FlightSettings(dict):
     DEFAULTS = {"dt": 0.0, "omega": 0.15, "zeta": 0.8, "max_correction_deg": 10.0, "t_max": 20000.0,
                 "zoom_pull": 2.0, "zoom_level": -0.3, "zoom_start": 0.75, "zoom_alpha_cap_deg": 4.0,
                 "zoom_above": 0.05, "zoom_reaim": 0.01,
-                "search": True}
+                "smoothing_m": 500.0, "search": True}
 
     #: Settings that are switches (True or False); the others are numbers.
     SWITCHES = ("search",)
@@ -122,7 +122,7 @@ class FlightSettings(dict):
                 if not isinstance(value, (bool, np.bool_)):
                     raise ValueError(f"settings: {key}={value!r} must be True or False")
                 continue
-            least = -math.inf if key == "zoom_level" else 0.0 if key == "dt" else math.ulp(0.0)
+            least = -math.inf if key == "zoom_level" else 0.0 if key in ("dt", "smoothing_m") else math.ulp(0.0)
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
                                                and value >= least):
                 raise ValueError(f"settings: {key}={value!r} must be a number {'>= 0' if least == 0 else '> 0'}")
@@ -720,7 +720,8 @@ def _params(table, mission, vehicle, s) -> Params:
         omega=float(s["omega"]), zeta=float(s["zeta"]), max_correction=math.radians(s["max_correction_deg"]),
         min_altitude=-1e300 if lim.min_altitude_m is None else float(lim.min_altitude_m),
         max_mach=1e300 if lim.max_mach is None else float(lim.max_mach),
-        mass_min=float(vehicle.mass_range[0]), t_max=float(s["t_max"]), fly_transitions=True)
+        mass_min=float(vehicle.mass_range[0]), t_max=float(s["t_max"]), fly_transitions=True,
+        smoothing=float(s["smoothing_m"]))
 
 
 def _record(job: _Job) -> tuple:
@@ -741,7 +742,7 @@ def _record(job: _Job) -> tuple:
     rec, k, reason, oot, guide, choices = _climb(guide, model, atm, p, y0, E_climb, np.zeros(ZOOM_SIZE), search)
     status = STOP_REASONS[reason]
     if point and (status == "end" or np.max(rec[:k, 8]) >= E_end):
-        k, reason, oot, zoom_choice = _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot)
+        rec, k, reason, oot, zoom_choice = _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot)
         status = STOP_REASONS[reason] if reason >= 0 else "terminal_unreachable"
     rec = rec[:k]
     es = energy_state_prediction(guide, float(rec[0, 8]), float(rec[-1, 8]), float(rec[0, 4]), 500)
@@ -796,9 +797,13 @@ def _climb(guide, model, atm, p, y0, E_stop, zoom, search=None):
             rec = np.concatenate([rec, np.empty_like(rec)])
         elif slot >= 0 and reason == 0:
             searched |= 1 << slot
-            k, guide, choice = _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom)
+            rec, k, guide, choice, o = _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom)
+            if o >= 0 and oot < 0:
+                oot = o
             if choice is not None:
                 choices.append(choice)
+                if rec[k - 1, 8] >= E_stop - 1e-6:  # the chosen transition's rows reach the end
+                    return rec, k, 0, oot, guide, choices
         else:
             return rec, k, reason, oot, guide, choices
         k -= 1
@@ -811,8 +816,8 @@ def _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom):
     departure energies :data:`_DEPARTURE_OFFSETS` around the table's with its n1, then
     the first-arc load factors :data:`_DEPARTURE_N1` around it at the best of those, each
     flown to a common energy past the rejoin; the cheapest there (cost, back on the
-    branch) is kept. Returns (rows, the guide with the chosen departure, what was chosen,
-    or None where no candidate rejoined)."""
+    branch) is kept. Returns (records, rows, the guide with the chosen departure, what was
+    chosen or None where no candidate rejoined, the first row outside the table or −1)."""
     start = rec[k - 1]
     Ebar, kind, row = jump_at(guide, slot, start[4])
     dep0, n1_0 = row[PAIR_DEP], row[PAIR_N1]
@@ -830,11 +835,11 @@ def _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom):
         pairs[slot, :, PAIR_DEP] = dep0 + f * span
         pairs[slot, :, PAIR_N1] = n1
         g = guide._replace(pairs=pairs)
-        n, reason, phase, passed, _, _, _ = fly_segment(g, model, atm.table, p, start[1:8].copy(), start[0], 0,
+        n, reason, phase, passed, _, o, _ = fly_segment(g, model, atm.table, p, start[1:8].copy(), start[0], 0,
                                                         int(start[16]), -1, start[9], E_common, zoom, trial, 0)
         tried += 1
         if reason == 0 and phase == 0 and (passed >> slot) & 1 and (best is None or trial[n - 1, 7] < best[0]):
-            best = (trial[n - 1, 7], g, trial[:n].copy(), f, n1)
+            best = (trial[n - 1, 7], g, trial[:n].copy(), f, n1, o)
 
     for f in _DEPARTURE_OFFSETS:
         fly(f, n1_0)
@@ -842,12 +847,14 @@ def _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom):
     for dn in _DEPARTURE_N1:
         fly(f_best, n1_0 + (dn if kind != 2 else -dn))
     if best is None:
-        return k, guide, None
-    _, g, rows, f, n1 = best
-    m = min(rows.shape[0], rec.shape[0] - (k - 1))
-    rec[k - 1:k - 1 + m] = rows[:m]
-    return k - 1 + m, g, {"slot": slot, "depart_E": dep0 + f * span, "n1": n1, "table_depart_E": dep0,
-                          "table_n1": n1_0, "tried": tried}
+        return rec, k, guide, None, -1
+    _, g, rows, f, n1, o = best
+    if k - 1 + rows.shape[0] > rec.shape[0]:
+        rec = np.concatenate([rec, np.empty((rows.shape[0], rec.shape[1]))])
+    rec[k - 1:k - 1 + rows.shape[0]] = rows
+    return rec, k - 1 + rows.shape[0], g, {"slot": slot, "depart_E": dep0 + f * span, "n1": n1,
+                                          "table_depart_E": dep0, "table_n1": n1_0, "tried": tried}, \
+        (k - 1 + o if o >= 0 else -1)
 
 
 def _zoom_parameters(mission: Mission, atm, s: FlightSettings, pull: float, alpha_cap_deg: float,
@@ -936,14 +943,14 @@ def _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot):
     from the recorded row below E_z to E_z exactly, then flies the manoeuvre. With
     ``search``, the pull-up's load factor, α cap and push-over level are chosen among a
     few (:data:`_ZOOM_CANDIDATES`, each with its own E_z) by the cost at the end, among
-    those that meet the end's tolerances. Returns (rows, reason, first row outside the
-    table, what was chosen)."""
+    those that meet the end's tolerances. Returns (records, rows, reason, first row
+    outside the table, what was chosen)."""
     target_V = mission.end_speed(atm)
     E_rows = rec[:k, 8]
     E_lo = max(E_rows[0], s["zoom_start"] * E_end)
     E_hi = float(np.max(E_rows))
     if not E_hi > E_lo:
-        return k, -1, oot, None
+        return rec, k, -1, oot, None
     trial = np.empty((_BUFFER_ROWS, len(_REC)))
 
     def shoot(zoom, E_z):
@@ -988,14 +995,13 @@ def _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot):
                                                        math.degrees(zoom[ZOOM_ALPHA_CAP]), zoom_level=zoom[ZOOM_LEVEL],
                                                        zoom_start_E=E_z, tried=len(cands)))
     if best is None:
-        return k, -1, oot, None
+        return rec, k, -1, oot, None
     _, rows, i, o, chosen = best
     # the trial's first row is row i itself (its start state)
-    m = min(rows.shape[0], rec.shape[0] - i)
-    rec[i:i + m] = rows[:m]
+    rec = np.concatenate([rec[:i], rows])
     if o >= 0 and oot < 0:
         oot = i + o
-    return i + m, 0, oot, chosen
+    return rec, rec.shape[0], 0, oot, chosen
 
 
 def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es: tuple, flown: dict) -> dict:

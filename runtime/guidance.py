@@ -72,6 +72,7 @@ class Params(NamedTuple):
     mass_min: float  #: the vehicle's smallest mass: below it the fuel is exhausted [kg]
     t_max: float  #: longest flight (time since its start) [s]
     fly_transitions: bool  #: fly the pairs of ``Guide.pairs``, or track through every jump
+    smoothing: float = 0.0  #: half-width of the energy window h* is averaged over when tracked [m]
 
 
 # --------------------------------------------------------------------------------------
@@ -244,6 +245,31 @@ def guide_at(g, E, m, passed, out):
     out[7] = _bits(q_below)
     out[8] = 1.0 if (e_out or m_out) else 0.0
     return True
+
+
+@jit
+def smoothed_branch(g, E, m, passed, width, h0, slope0, scratch):
+    """h* and dh*/dE averaged over the energy window E ± w (weights ¼, ½, ¼; the slope a
+    central difference over it), w = ``width`` or less so that the window never holds a
+    jump: it rounds the kinks of the path (where it leaves the ground, or a constraint
+    starts) and keeps each stretch's own shape. ``h0``, ``slope0``: the guidance at E,
+    returned where the window shrinks to nothing or leaves the table. [m, 1]"""
+    j, _ = _cell(g.inv_mass, 1.0 / m)
+    wm = min(max((1.0 / m - g.inv_mass[j]) / (g.inv_mass[j + 1] - g.inv_mass[j]), 0.0), 1.0)
+    w = width
+    for s in range(g.jump_E.shape[0]):
+        e = _jump_energy(g, s, j, wm)
+        if not math.isnan(e):
+            w = min(w, abs(e - E))
+    if w < 1.0:
+        return h0, slope0
+    if not guide_at(g, E - w, m, passed, scratch) or scratch[8] > 0.5:
+        return h0, slope0
+    h_lo = scratch[0]
+    if not guide_at(g, E + w, m, passed, scratch) or scratch[8] > 0.5:
+        return h0, slope0
+    h_hi = scratch[0]
+    return 0.25 * h_lo + 0.5 * h0 + 0.25 * h_hi, (h_hi - h_lo) / (2.0 * w)
 
 
 @jit
@@ -640,7 +666,11 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
                 h_ref = max(h_ref, p.min_altitude)
             if p.max_mach < 1e30:
                 h_ref = max(h_ref, _mach_floor_altitude(atm, E, p.max_mach, p.radius, p.flat_earth))
-            s = gd[1] * Edot / V
+            slope = gd[1]
+            if p.smoothing > 0.0:
+                h_s, slope = smoothed_branch(g, E, m, passed, p.smoothing, gd[0], gd[1], gd_branch)
+                h_ref = max(h_ref - gd[0] + h_s, _GROUND_CLEARANCE)
+            s = slope * Edot / V
             s = min(max(s, -1.0), 1.0)
             gamma_ref = math.asin(s)
             n_cmd = track_load_factor(h, V, gamma, h_ref, gamma_ref, grav, p)
