@@ -63,9 +63,11 @@ TRANSITION_MODES = ("auto", "table", "track")
 #: Rows of a flight's record buffer at first (it doubles when full).
 _BUFFER_ROWS = 4096
 
-#: Arrival-speed tolerance of the terminal zoom's start search (the end is met within
-#: 2 m/s). [m s-1]
-_ZOOM_SPEED_TOLERANCE = 0.25
+#: Tolerances of the terminal zoom's start search: the arrival speed (the end is met
+#: within 2 m/s; the miss has steps of a few tenths of a m/s where a step of the flight
+#: moves across an event), and the bracket of the start energy. [m s-1], [m]
+_ZOOM_SPEED_TOLERANCE = 0.5
+_ZOOM_ENERGY_TOLERANCE = 1.0
 
 #: The departures a flight tries from its own state before each transition (FlightSettings
 #: ``search``): departure energies ``E_d + f (Ē − E_d)`` around the table's E_d, then first-
@@ -81,7 +83,7 @@ _DEPARTURE_COMMON = 1.5
 _ZOOM_CANDIDATES = ((1.0, 0.0, 0.0), (1.0, -1.0, 0.0), (0.75, 0.0, 0.0), (1.0, 0.0, 0.3))
 
 #: Step of the scan for the zoom's start energy, as a fraction of the end energy. [1]
-_ZOOM_SCAN_STEP = 0.02
+_ZOOM_SCAN_STEP = 0.03
 
 #: How far from an energy or orbit end's energy a flight may stop and be "ok" (the last
 #: step lands on it within a millimetre or so); farther is "end_missed". [m]
@@ -98,16 +100,24 @@ class FlightSettings(dict):
     0.5 s for that (1 s → 0.5 s: 0.37 %; 0.5 s → 0.25 s: 0.06 %);
     ``omega`` [rad s-1] and ``zeta`` the tracking loop's bandwidth and damping;
     ``max_correction_deg`` the limit of its altitude term; ``t_max`` [s];
-    ``zoom_pull`` the terminal pull-up load factor and ``zoom_level`` the load factor of
-    the levelling arc at which the pull-up ends (a gentle 1.5 g pull-up levelled at 0 g
-    was the fastest F-4 zoom of those tried, by 6 to 20 s); ``zoom_start`` the lowest
-    fraction of the final energy at which a terminal zoom may start.
+    ``smoothing_m`` [m] the half-width of the energy window the tracked h* is averaged
+    over (never across a jump; 0: none);
+    the terminal manoeuvre (docs/method.md, Flying a mission): ``zoom_pull`` the pull-up's
+    load factor, ``zoom_alpha_cap_deg`` its angle-of-attack cap, ``zoom_level`` the load
+    factor of the levelling arc at which the pull-up ends, ``zoom_reaim`` the fraction of
+    the arc's speed change below which its load factor is held, ``zoom_start`` and
+    ``zoom_above`` the lowest and highest start energies tried, as fractions of the end
+    energy below and above it (2 g capped at 4° and levelled from −0.3 g flew the F-4's
+    standard climb fastest of a grid of 1.5-4 g, 3-8° and −1..0.6 g, by 0.3-8 s);
+    ``search`` (True or False): choose each transition's departure and the terminal
+    manoeuvre at run time from the aircraft's own state (a few candidates flown, the
+    cheapest kept; the result's ``departure`` and ``terminal`` say what was chosen), or
+    fly the fixed laws (the table's departure; the settings' zoom), the fastest.
     """
 
     DEFAULTS = {"dt": 0.0, "omega": 0.15, "zeta": 0.8, "max_correction_deg": 10.0, "t_max": 20000.0,
-                "zoom_pull": 2.0, "zoom_level": -0.3, "zoom_start": 0.75, "zoom_alpha_cap_deg": 4.0,
-                "zoom_above": 0.05, "zoom_reaim": 0.01,
-                "smoothing_m": 500.0, "search": True}
+                "smoothing_m": 500.0, "zoom_pull": 2.0, "zoom_alpha_cap_deg": 4.0, "zoom_level": -0.3,
+                "zoom_reaim": 0.01, "zoom_start": 0.75, "zoom_above": 0.05, "search": True}
 
     #: Settings that are switches (True or False); the others are numbers.
     SWITCHES = ("search",)
@@ -125,7 +135,10 @@ class FlightSettings(dict):
             least = -math.inf if key == "zoom_level" else 0.0 if key in ("dt", "smoothing_m") else math.ulp(0.0)
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
                                                and value >= least):
-                raise ValueError(f"settings: {key}={value!r} must be a number {'>= 0' if least == 0 else '> 0'}")
+                what = "a finite number" if least == -math.inf else ">= 0" if least == 0 else "> 0"
+                raise ValueError(f"settings: {key}={value!r} must be a number {what}".replace("number a ", ""))
+        if self["zoom_reaim"] >= 1.0:
+            raise ValueError(f"settings: zoom_reaim={self['zoom_reaim']!r} must be a fraction below 1")
 
 
 # --------------------------------------------------------------------------------------
@@ -903,7 +916,7 @@ def _zoom_start(miss, E_lo: float, E_hi: float, dE: float, guess: tuple | None):
     side = 0
     for _ in range(30):
         if not seen or min(seen)[0] < _ZOOM_SPEED_TOLERANCE or not (math.isfinite(fa) and math.isfinite(fb)) \
-                or fa == fb or a == b:
+                or fa == fb or abs(b - a) < _ZOOM_ENERGY_TOLERANCE:
             break
         bracket = fa < 0.0 < fb
         c, fc = f((a * fb - b * fa) / (fb - fa))

@@ -250,8 +250,8 @@ def guide_at(g, E, m, passed, out):
 @jit
 def smoothed_branch(g, E, m, passed, width, h0, slope0, scratch):
     """h* and dh*/dE averaged over the energy window E ± w (weights ¼, ½, ¼; the slope a
-    central difference over it), w = ``width`` or less so that the window never holds a
-    jump: it rounds the kinks of the path (where it leaves the ground, or a constraint
+    central difference over it), w = ``width`` or half the distance to the nearest jump
+    if less, so that the window never holds a jump: it rounds the kinks of the path (where it leaves the ground, or a constraint
     starts) and keeps each stretch's own shape. ``h0``, ``slope0``: the guidance at E,
     returned where the window shrinks to nothing or leaves the table. [m, 1]"""
     j, _ = _cell(g.inv_mass, 1.0 / m)
@@ -260,7 +260,7 @@ def smoothed_branch(g, E, m, passed, width, h0, slope0, scratch):
     for s in range(g.jump_E.shape[0]):
         e = _jump_energy(g, s, j, wm)
         if not math.isnan(e):
-            w = min(w, abs(e - E))
+            w = min(w, 0.5 * abs(e - E))
     if w < 1.0:
         return h0, slope0
     if not guide_at(g, E - w, m, passed, scratch) or scratch[8] > 0.5:
@@ -383,7 +383,7 @@ def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth):
     """Lowest altitude at energy E where the speed is at most ``max_mach``. [m]"""
     lo = -1000.0
     hi = E
-    for _ in range(40):
+    for _ in range(26):  # to (E + 1 km)/2^26: a millimetre below 60 km
         mid = 0.5 * (lo + hi)
         a = atmosphere_s(atm, mid)[3]
         V = max_mach * a
