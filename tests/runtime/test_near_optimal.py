@@ -3,7 +3,9 @@ from the aircraft's own state (docs/method.md §8).
 
 The F-4's target points and start masses are held within 2 % of their minimum times to
 climb by direct optimal control (``tests/data/f4_min_time_optima.json``, solved with
-Dymos by ``benchmarks/bench_fidelity.py --write-reference``), arriving within 50 m,
+Dymos by ``benchmarks/bench_fidelity.py --write-reference``: Radau 15 x 3, SLSQP, which
+puts the standard case at 325.1 s where Dymos' finer solve gives 321.0 s, held
+separately in test_flight.py), arriving within 50 m,
 2 m/s and 0.5°; the ssto's transonic dive is flown as a transition that crosses Mach 1
 in its departure or rejoin and ends on the joined branch; the laws behind them are
 checked against their closed forms.
@@ -23,7 +25,7 @@ from eclimb.runtime.constants import G_STANDARD
 from eclimb.runtime.guidance import PHASES, arc_load_factor, rejoin_load_factor, smoothed_branch
 from eclimb.runtime.mission import End
 
-OPTIMA = json.loads((Path(__file__).parents[1] / "data" / "f4_min_time_optima.json").read_text()) if (Path(__file__).parents[1] / "data" / "f4_min_time_optima.json").exists() else {"cases": []}
+OPTIMA = json.loads((Path(__file__).parents[1] / "data" / "f4_min_time_optima.json").read_text())
 
 #: The arrival tolerances of a target point (issue 15). [m, m s-1, deg]
 END_TOLERANCES = (50.0, 2.0, 0.5)
@@ -57,6 +59,7 @@ def test_f4_within_two_percent_of_optimal_control(gd_f4, case):
     mission = eclimb.default_mission("f4")
     mission = mission.replace(end=End("point", altitude_m=case["end_altitude_m"], mach=case["end_mach"],
                                       flight_path_angle_deg=case["end_flight_path_angle_deg"]))
+    assert case["converged"], case["name"]  # a reference from a failed solve is no reference
     a = eclimb.fly(gd_f4, mission, mass=case["mass_kg"]).attrs
     _arrives(a)
     over = a["final_time"] / case["optimal_time_s"] - 1.0
