@@ -31,7 +31,6 @@ import tempfile
 import time
 import warnings
 
-from eclimb.runtime.dymos_bridge import MIN_TIME_CLIMB_END, min_time_climb_problem
 
 #: OpenMDAO's warnings about this problem that say nothing about the guess: its own
 #: deprecation (at import), the model in the optimization iteration, and the path
@@ -73,6 +72,8 @@ def solve(p) -> dict:
 def check_mission(mission) -> None:
     """eclimb's f4 mission is this problem: the same start, end and limits."""
     import math
+
+    from eclimb.runtime.dymos_bridge import MIN_TIME_CLIMB_END
 
     s, e, lim = mission.start, mission.end, mission.limits
     got = {"start h": (s.altitude_m, START["h"]), "start v": (s.speed_m_s, START["v"]),
@@ -120,6 +121,7 @@ def main(argv=None) -> None:
     import scipy
 
     import eclimb
+    from eclimb.runtime.dymos_bridge import min_time_climb_problem
 
     print(f"eclimb {eclimb.__version__}, dymos {dymos.__version__}, openmdao {openmdao.__version__}, "
           f"scipy {scipy.__version__}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}, BLAS threads "
