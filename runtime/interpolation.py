@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .jit import jit, kernel
+from .jit import flat_inputs, jit, kernel
 
 __all__ = ["METHODS", "Table1D", "Table2D", "table1d", "table2d", "interp1d", "interp2d", "interp1d_s", "interp2d_s",
            "pchip_slopes"]
@@ -349,19 +349,16 @@ def _interp2d_loop(table: Table2D, qx: np.ndarray, qy: np.ndarray, out: np.ndarr
 def interp1d(table: Table1D, q):
     """Evaluate a 1-D table at ``q`` (any shape; clamped to the nodes): :func:`interp1d_s`
     at every point."""
-    q = np.asarray(q, dtype=np.float64)
-    flat = np.ascontiguousarray(q).ravel()
-    out = np.empty(flat.shape[0])
-    _interp1d_loop(table, flat, out)
-    return out.reshape(q.shape)
+    shape, (fq,) = flat_inputs(q)
+    out = np.empty(fq.shape[0])
+    _interp1d_loop(table, fq, out)
+    return out.reshape(shape)
 
 
 def interp2d(table: Table2D, qx, qy):
     """Evaluate a 2-D table at (qx, qy), broadcasting the two: :func:`interp2d_s` at every
     point."""
-    qx, qy = np.broadcast_arrays(np.asarray(qx, dtype=np.float64), np.asarray(qy, dtype=np.float64))
-    fx = np.ascontiguousarray(qx).ravel()
-    fy = np.ascontiguousarray(qy).ravel()
+    shape, (fx, fy) = flat_inputs(qx, qy)
     out = np.empty(fx.shape[0])
     _interp2d_loop(table, fx, fy, out)
-    return out.reshape(qx.shape)
+    return out.reshape(shape)

@@ -1,16 +1,21 @@
 """The switch between compiled and plain-Python kernels.
 
 The physics kernels (scalar functions of floats and the project's NamedTuples of
-arrays) are compiled with numba, a required dependency. With ``ECLIMB_NO_JIT`` set (to
-anything non-empty other than ``"0"``) they are plain Python functions instead: the
-checking path, the same code run by the interpreter (slow: a table build takes hours).
+arrays) are the one implementation of the physics; they are compiled with numba, a
+required dependency. The array functions of the API (``atmosphere_state``, ``forces``,
+``eom_rhs``, the interpolants…) are compiled loops over them, fed by :func:`flat_inputs`.
+With ``ECLIMB_NO_JIT`` set (to anything non-empty other than ``"0"``) kernels and loops
+are plain Python functions instead: the checking path, the same code run by the
+interpreter (slow: a table build takes hours).
 """
 
 from __future__ import annotations
 
 import os
 
-__all__ = ["JIT_ENABLED", "jit", "kernel"]
+import numpy as np
+
+__all__ = ["JIT_ENABLED", "jit", "kernel", "flat_inputs"]
 
 
 def _jit_wanted() -> bool:
@@ -32,7 +37,7 @@ if _numba is not None:
     #: flights and builds run in threads side by side).
     jit = _numba.njit(cache=True, nogil=True, error_model="numpy")
     #: The decorator of the kernels, compiled with two more options:
-    # * error_model="numpy": x/0 gives inf or NaN as in the numpy reference, instead of
+    # * error_model="numpy": x/0 gives inf or NaN as numpy arithmetic does, instead of
     #   raising (and the division checks go away);
     # * no reference counting (numba's ``_nrt=False``, where this numba has it). These
     #   functions never allocate nor keep an array; with reference counting on, every
@@ -54,3 +59,17 @@ else:
 
     kernel = jit
 
+
+def flat_inputs(*values) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Broadcast array-likes together and flatten them for a compiled loop.
+
+    Returns
+    -------
+    shape : tuple of int
+        The broadcast shape (reshape the loop's outputs to it).
+    flat : list of ndarray
+        Each input as a contiguous 1-D float64 array of ``prod(shape)`` elements.
+    """
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in values))
+    shape = arrays[0].shape
+    return shape, [np.ascontiguousarray(a).ravel() for a in arrays]
