@@ -1,8 +1,8 @@
 """Cost of one evaluation of the equations of motion (Eq. 1), per vehicle.
 
-Prints, for each shipped vehicle, the time of one right-hand-side evaluation for a
-single state and the time per state in a batch of 10 000 (numpy path). This is the
-baseline the runtime's compiled path is measured against.
+Prints, for each shipped vehicle, the time of one right-hand-side evaluation through the
+array API (``eclimb.eom_rhs``: checks, broadcasting and a compiled loop over the kernel
+``eom.rhs_s``) for a single state, and the time per state in a batch of 10 000.
 
     python benchmarks/bench_eom.py [--repeat N]
 """

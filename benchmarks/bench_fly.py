@@ -41,14 +41,14 @@ TARGETS = {"f4": 0.010, "ssto": 0.030, "batch": 10.0}
 _NO_JIT = """
 import json, sys, time
 import eclimb
-from eclimb.runtime import scalar
+from eclimb.runtime import jit
 name = sys.argv[1]
 gd = eclimb.Guidance(name)
 mission = eclimb.default_mission(name)
 t0 = time.perf_counter()
 ds = eclimb.fly(gd, mission)
 seconds = time.perf_counter() - t0
-print(json.dumps({"jit": scalar.JIT_ENABLED, "seconds": seconds, "steps": int(ds.sizes["t"]),
+print(json.dumps({"jit": jit.JIT_ENABLED, "seconds": seconds, "steps": int(ds.sizes["t"]),
                   "status": ds.attrs["status"], "final_time": ds.attrs["final_time"]}))
 """
 
@@ -82,15 +82,15 @@ def main(argv=None) -> None:
 
     t0 = time.perf_counter()
     import eclimb
-    from eclimb.runtime import scalar
+    from eclimb.runtime import jit
     from eclimb.runtime.flight import Guidance, fly, fly_batch
     t_import = time.perf_counter() - t0
-    print(f"eclimb {eclimb.__version__}, numba {'on' if scalar.JIT_ENABLED else 'OFF (plain Python)'}, "
+    print(f"eclimb {eclimb.__version__}, numba {'on' if jit.JIT_ENABLED else 'OFF (plain Python)'}, "
           f"{os.cpu_count()} CPUs; importing the flight runtime {t_import:.2f} s")
     load = os.getloadavg()[0]
     print(f"load average {load:.2f} before the run (the timings assume idle CPUs; other work slows them, "
           f"the batch most)")
-    if not scalar.JIT_ENABLED:
+    if not jit.JIT_ENABLED:
         print("warning: the kernels are not compiled; the timings below are of plain Python")
 
     names = ("f4", "ssto")

@@ -19,20 +19,16 @@ from typing import NamedTuple
 import numpy as np
 import xarray as xr
 
+from eclimb.runtime.aerodynamics import aerodynamic_coefficients, stagnation_heating
+from eclimb.runtime.alpha import lowest_alpha_root_s, normal_force_terms_s
 from eclimb.runtime.atmosphere import Atmosphere, AtmosphereTable, atmosphere_state
 from eclimb.runtime.constants import EARTH_RADIUS, G_STANDARD
+from eclimb.runtime.earth import gravity
 from eclimb.runtime.eom import OBJECTIVES
 from eclimb.runtime.jit import jit
-from eclimb.runtime.scalar import airbreather_s, atmosphere_s, lowest_alpha_root_s, rocket_s
-from eclimb.runtime.vehicle import (
-    Vehicle,
-    VehicleModel,
-    aerodynamic_coefficients,
-    airbreather_max_thrust,
-    duct_pressure,
-    rocket_max_thrust,
-    stagnation_heating,
-)
+from eclimb.runtime.propulsion import airbreather_max_thrust, duct_pressure, rocket_max_thrust
+from eclimb.runtime.vehicle import Vehicle
+from eclimb.runtime.vehicle_model import VehicleModel
 
 __all__ = [
     "BRANCH_VARIABLES",
@@ -166,9 +162,7 @@ def _normal_force_needed(pb: Problem, h, V, m, g):
 
 
 def _gravity(pb: Problem, h):
-    if pb.flat_earth:
-        return np.full(np.shape(h), G_STANDARD)
-    return G_STANDARD * (pb.radius / (pb.radius + h)) ** 2
+    return gravity(h, radius=pb.radius, flat_earth=pb.flat_earth)
 
 
 #: Width of the final bracket of the α root of the energy-state solve. [rad]
@@ -204,7 +198,7 @@ def solve_alpha(pb: Problem, h, V, m, pi_a, pi_r, *, scan_step: float = 0.0873, 
 
     Notes
     -----
-    One compiled loop over :func:`~eclimb.runtime.scalar.lowest_alpha_root_s`, the
+    One compiled loop over :func:`~eclimb.runtime.alpha.lowest_alpha_root_s`, the
     runtime's own normal-force residual: a scan brackets the lowest crossing from below,
     Illinois iterations refine it to 1e-9 rad. The air-breather's thrust is affine in α
     in both engine models (capture area ∝ 1 + k_α α, or independent of α), so it is
@@ -225,15 +219,8 @@ def solve_alpha(pb: Problem, h, V, m, pi_a, pi_r, *, scan_step: float = 0.0873, 
 
 @jit
 def _alpha_loop(model, atm_table, h, V, m, pi_a, pi_r, need, scan_step, iterations, out):
-    a0 = model.alpha_min
-    a1 = model.alpha_max
     for k in range(h.shape[0]):
-        temperature, pressure, density, sound = atmosphere_s(atm_table, h[k])
-        mach = V[k] / sound
-        q_s = 0.5 * density * V[k] * V[k] * model.area
-        t_a0 = pi_a[k] * airbreather_s(model, mach, V[k], h[k], a0, temperature, pressure, density, sound)[0]
-        t_a1 = pi_a[k] * airbreather_s(model, mach, V[k], h[k], a1, temperature, pressure, density, sound)[0]
-        t_r = pi_r[k] * rocket_s(model, pressure)[0]
+        mach, q_s, t_a0, t_a1, t_r = normal_force_terms_s(model, atm_table, h[k], V[k], pi_a[k], pi_r[k])
         out[k] = lowest_alpha_root_s(model, mach, q_s, t_a0, t_a1, t_r, need[k], scan_step, iterations,
                                      ALPHA_ROOT_TOLERANCE)
 

@@ -7,7 +7,8 @@ above about 100 km that package's pressure and density exceed the published tabl
 this table inherits; it is immaterial for flight, where q is negligible there. :meth:`Atmosphere.us76`
 samples it once on a uniform grid of geometric altitude and the evaluation is a
 linear interpolation of log-pressure, log-density, temperature and speed of sound on
-that grid: plain array arithmetic that a JIT can compile unchanged.
+that grid: the compiled kernel :func:`atmosphere_s` (one altitude), which
+:func:`atmosphere_state` loops over for arrays.
 
 Outside the tabulated range
 ---------------------------
@@ -29,16 +30,18 @@ M(z) (from its number density), which equals the standard's value at 86 km.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from .constants import AIR_HEAT_CAPACITY_RATIO, US76_GAS_CONSTANT
+from .jit import flat_inputs, jit, kernel
 
 _AVOGADRO = 6.02214076e23
 
-__all__ = ["Atmosphere", "AtmosphereState", "atmosphere_state"]
+__all__ = ["Atmosphere", "AtmosphereState", "AtmosphereTable", "atmosphere_s", "atmosphere_state"]
 
 
 class AtmosphereState(NamedTuple):
@@ -64,6 +67,59 @@ class AtmosphereTable(NamedTuple):
     speed_of_sound: np.ndarray  #: [m s-1]
 
 
+@kernel
+def atmosphere_s(table: AtmosphereTable, h: float) -> tuple:
+    """Ambient state at one altitude: the kernel of :func:`atmosphere_state`.
+
+    Parameters
+    ----------
+    table : AtmosphereTable
+        The tabulated atmosphere (``Atmosphere.table``).
+    h : float
+        Geometric altitude above the surface. [m]
+
+    Returns
+    -------
+    temperature : float
+        [K]
+    pressure : float
+        [Pa]
+    density : float
+        [kg m-3]
+    speed_of_sound : float
+        [m s-1]
+
+    Notes
+    -----
+    Linear interpolation of ln p, ln ρ, T and a on the uniform grid; the first cell is
+    continued below the grid; above it T and a are held and ln p, ln ρ continue with
+    the top cell's slopes (isothermal, module docstring). NaN in, NaN out.
+    """
+    n = table.temperature.shape[0]
+    x = (h - table.h0) / table.dh
+    top = float(n - 1)
+    xc = top if x > top else x
+    i = int(xc) if xc > 0.0 else 0  # floor, xc being in [0, top] here
+    if i > n - 2:
+        i = n - 2
+    w = xc - i
+    lp = table.log_pressure[i] * (1.0 - w) + table.log_pressure[i + 1] * w
+    lr = table.log_density[i] * (1.0 - w) + table.log_density[i + 1] * w
+    t = table.temperature[i] * (1.0 - w) + table.temperature[i + 1] * w
+    a = table.speed_of_sound[i] * (1.0 - w) + table.speed_of_sound[i + 1] * w
+    # isothermal continuation above the top: exponential decay at the top cell's slope
+    extra = x - top if x > top else 0.0
+    lp = lp + extra * (table.log_pressure[n - 1] - table.log_pressure[n - 2])
+    lr = lr + extra * (table.log_density[n - 1] - table.log_density[n - 2])
+    return t, math.exp(lp), math.exp(lr), a
+
+
+@jit
+def _atmosphere_loop(table: AtmosphereTable, h: np.ndarray, out: np.ndarray) -> None:
+    for k in range(h.shape[0]):
+        out[0, k], out[1, k], out[2, k], out[3, k] = atmosphere_s(table, h[k])
+
+
 def atmosphere_state(table: AtmosphereTable, h) -> AtmosphereState:
     """Ambient temperature, pressure, density and speed of sound at altitude ``h``.
 
@@ -78,30 +134,12 @@ def atmosphere_state(table: AtmosphereTable, h) -> AtmosphereState:
     -------
     AtmosphereState
         Temperature [K], pressure [Pa], density [kg m-3], speed of sound [m s-1], each
-        with the shape of ``h``.
-
-    Notes
-    -----
-    Linear interpolation of ln p, ln ρ, T and a on the uniform grid; below the grid the
-    first cell is continued, above it the atmosphere is isothermal (module docstring).
+        with the shape of ``h``: :func:`atmosphere_s` at every altitude.
     """
-    h = np.asarray(h, dtype=np.float64)
-    n = table.temperature.shape[0]
-    x = (h - table.h0) / table.dh
-    top = float(n - 1)
-    above = x > top
-    xc = np.minimum(x, top)
-    i = np.minimum(np.maximum(np.floor(xc), 0.0), top - 1.0).astype(np.int64)
-    w = xc - i
-    lp = table.log_pressure[i] * (1.0 - w) + table.log_pressure[i + 1] * w
-    lr = table.log_density[i] * (1.0 - w) + table.log_density[i + 1] * w
-    t = table.temperature[i] * (1.0 - w) + table.temperature[i + 1] * w
-    a = table.speed_of_sound[i] * (1.0 - w) + table.speed_of_sound[i + 1] * w
-    # Isothermal continuation above the top: exponential decay at the top cell's slope.
-    extra = np.where(above, x - top, 0.0)
-    lp = lp + extra * (table.log_pressure[n - 1] - table.log_pressure[n - 2])
-    lr = lr + extra * (table.log_density[n - 1] - table.log_density[n - 2])
-    return AtmosphereState(t, np.exp(lp), np.exp(lr), a)
+    shape, (fh,) = flat_inputs(h)
+    out = np.empty((4, fh.shape[0]))
+    _atmosphere_loop(table, fh, out)
+    return AtmosphereState(*out.reshape((4,) + shape))
 
 
 @dataclass(frozen=True)

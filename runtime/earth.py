@@ -10,8 +10,10 @@ from __future__ import annotations
 import numpy as np
 
 from .constants import EARTH_RADIUS, EARTH_ROTATION_RATE, G_STANDARD
+from .jit import flat_inputs, jit, kernel
 
 __all__ = [
+    "gravity_s",
     "gravity",
     "energy_height",
     "altitude_from_energy",
@@ -25,8 +27,38 @@ def _check_radius(radius: float) -> None:
         raise ValueError(f"radius={radius!r} m must be a positive finite number")
 
 
-def gravity(h, *, radius: float = EARTH_RADIUS, flat_earth: bool = False):
-    """Local gravitational acceleration ``g = g_s (R/(R+h))²``.
+@kernel
+def gravity_s(h: float, radius: float, flat_earth: bool) -> float:
+    """Local gravitational acceleration at one altitude: the kernel of :func:`gravity`.
+
+    Parameters
+    ----------
+    h : float
+        Altitude. [m]
+    radius : float
+        Earth radius R, > 0 (not checked). [m]
+    flat_earth : bool
+        If True, g = g_s.
+
+    Returns
+    -------
+    float
+        ``g = g_s (R/(R+h))²``. [m s-2]
+    """
+    if flat_earth:
+        return G_STANDARD
+    r = radius / (radius + h)
+    return G_STANDARD * (r * r)
+
+
+@jit
+def _gravity_loop(h: np.ndarray, radius: float, flat_earth: bool, out: np.ndarray) -> None:
+    for k in range(h.shape[0]):
+        out[k] = gravity_s(h[k], radius, flat_earth)
+
+
+def gravity(h, *, radius: float = EARTH_RADIUS, flat_earth: bool = False) -> np.ndarray:
+    """Local gravitational acceleration ``g = g_s (R/(R+h))²``: :func:`gravity_s` at every altitude.
 
     Parameters
     ----------
@@ -42,11 +74,13 @@ def gravity(h, *, radius: float = EARTH_RADIUS, flat_earth: bool = False):
     ndarray
         g. [m s-2]
     """
-    h = np.asarray(h, dtype=np.float64)
     if flat_earth:
-        return np.full_like(h, G_STANDARD)
+        radius = EARTH_RADIUS  # not used
     _check_radius(radius)
-    return G_STANDARD * (radius / (radius + h)) ** 2
+    shape, (fh,) = flat_inputs(h)
+    out = np.empty(fh.shape[0])
+    _gravity_loop(fh, float(radius), bool(flat_earth), out)
+    return out.reshape(shape)
 
 
 def energy_height(h, V, *, radius: float = EARTH_RADIUS, flat_earth: bool = False):

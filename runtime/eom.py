@@ -15,22 +15,31 @@ State (first axis of ``state``, in this order, see :data:`STATE_NAMES`):
 Controls: angle of attack α [rad], air-breather throttle π_a ∈ {0, 1} (π_a = 1 is the
 admissible equivalence ratio e(M)), rocket throttle π_r ∈ [0, 1].
 
-Everything here is array arithmetic on a :class:`~eclimb.runtime.vehicle.VehicleModel`
-and an :class:`~eclimb.runtime.atmosphere.AtmosphereTable` (floats and arrays only), so
-the whole right-hand side can be compiled by a JIT without rewriting it.
+The forces and the right-hand side have one implementation, the compiled kernels
+:func:`forces_s`, :func:`rhs_forces_s` and :func:`rhs_s` (one state, on a
+:class:`~eclimb.runtime.vehicle_model.VehicleModel` and an
+:class:`~eclimb.runtime.atmosphere.AtmosphereTable`), which the flight integrator calls
+at every stage; :func:`forces` and :func:`eom_rhs`, which take arrays and check their
+options, are compiled loops over them.
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
-from .atmosphere import Atmosphere, AtmosphereTable, atmosphere_state
-from .constants import EARTH_RADIUS, G_STANDARD
-from .vehicle import Vehicle, VehicleModel, aerodynamic_coefficients, airbreather_max_thrust, rocket_max_thrust
+from .aerodynamics import aero_s
+from .atmosphere import Atmosphere, AtmosphereTable, atmosphere_s
+from .constants import EARTH_RADIUS
+from .earth import gravity_s
+from .jit import flat_inputs, jit, kernel
+from .propulsion import airbreather_s, rocket_s
+from .vehicle import Vehicle
+from .vehicle_model import VehicleModel
 
-__all__ = ["STATE_NAMES", "OBJECTIVES", "Forces", "forces", "eom_rhs"]
+__all__ = ["STATE_NAMES", "OBJECTIVES", "Forces", "forces_s", "rhs_forces_s", "rhs_s", "forces", "eom_rhs"]
 
 #: Names of the state components, in order.
 STATE_NAMES = ("h", "V", "gamma", "m", "range", "fuel_volume", "cost")
@@ -40,7 +49,8 @@ OBJECTIVES = {"fuel": 0, "time": 1}
 
 
 class Forces(NamedTuple):
-    """Forces and flows at a state (arrays of the broadcast shape)."""
+    """Forces and flows at a state (arrays of the broadcast shape); also the order of the
+    tuple :func:`forces_s` returns."""
 
     mach: np.ndarray  #: [1]
     q: np.ndarray  #: dynamic pressure [Pa]
@@ -52,6 +62,179 @@ class Forces(NamedTuple):
     beta_r: np.ndarray  #: rocket propellant flow [kg s-1]
     gravity: np.ndarray  #: local g [m s-2]
     load_factor: np.ndarray  #: n = (L + T_γ)/(m g) [1]
+
+
+# --------------------------------------------------------------------------------------
+# One state (the kernels)
+
+@kernel
+def forces_s(model: VehicleModel, atm_table: AtmosphereTable, h: float, V: float, m: float, alpha: float,
+             pi_a: float, pi_r: float, radius: float, flat_earth: bool) -> tuple:
+    """Aerodynamic and propulsive forces and flows at one state (paper Eqs. 4; METHOD §4).
+
+    Parameters
+    ----------
+    model : VehicleModel
+    atm_table : AtmosphereTable
+    h : float
+        Altitude. [m]
+    V : float
+        Speed. [m s-1]
+    m : float
+        Mass. [kg]
+    alpha : float
+        Angle of attack. [rad]
+    pi_a, pi_r : float
+        Air-breather and rocket throttles. [1]
+    radius : float
+        Earth radius R. [m]
+    flat_earth : bool
+        Constant g = g_s.
+
+    Returns
+    -------
+    tuple of 10 floats
+        In the order of :class:`Forces`: Mach [1], dynamic pressure q [Pa], lift L [N],
+        drag D [N], thrust along the velocity T_V [N], thrust normal to it T_γ [N],
+        air-breather fuel flow β_a [kg s-1], rocket propellant flow β_r [kg s-1], local
+        gravity g [m s-2], load factor n = (L + T_γ)/(m g) [1].
+
+    Notes
+    -----
+    ``T_V = f_V [π_a T_Ma cos(α+ζ_a) + π_r T_Mr cos(α+ζ_r)]``, the same with sin for
+    T_γ; ``β = π_a β_a,max + π_r β_r,max``.
+    """
+    temperature, pressure, density, sound = atmosphere_s(atm_table, h)
+    mach = V / sound
+    q = 0.5 * density * V * V
+    cl, cd = aero_s(model, mach, alpha)
+    lift = q * model.area * cl
+    drag = q * model.area * cd
+    t_a, b_a = airbreather_s(model, mach, V, h, alpha, temperature, pressure, density, sound)
+    t_r, b_r = rocket_s(model, pressure)
+    t_a = pi_a * t_a
+    t_r = pi_r * t_r
+    ang_a = alpha + model.ab_offset
+    ang_r = alpha + model.rk_offset
+    f_v = model.thrust_vector_factor
+    along = f_v * (t_a * math.cos(ang_a) + t_r * math.cos(ang_r))
+    normal = f_v * (t_a * math.sin(ang_a) + t_r * math.sin(ang_r))
+    g = gravity_s(h, radius, flat_earth)
+    n = (lift + normal) / (m * g)
+    return mach, q, lift, drag, along, normal, pi_a * b_a, pi_r * b_r, g, n
+
+
+@kernel
+def rhs_forces_s(h: float, V: float, gamma: float, m: float, alpha: float, pi_a: float, pi_r: float,
+                 model: VehicleModel, atm_table: AtmosphereTable, omega_gamma: float, radius: float,
+                 flat_earth: bool, K: float, objective: int, out: np.ndarray) -> tuple:
+    """:func:`rhs_s`, also returning the forces tuple of :func:`forces_s`.
+
+    Parameters and the derivatives written to ``out`` are those of :func:`rhs_s`.
+
+    Returns
+    -------
+    tuple of 10 floats
+        :func:`forces_s` at the state (in the order of :class:`Forces`).
+    """
+    f = forces_s(model, atm_table, h, V, m, alpha, pi_a, pi_r, radius, flat_earth)
+    lift = f[2]
+    drag = f[3]
+    along = f[4]
+    normal = f[5]
+    b_a = f[6]
+    b_r = f[7]
+    g = f[8]
+    sin_g = math.sin(gamma)
+    cos_g = math.cos(gamma)
+    if flat_earth:
+        centrifugal = 0.0
+        ground = 1.0
+    else:
+        centrifugal = V / (radius + h)
+        ground = radius / (radius + h)
+    out[0] = V * sin_g
+    out[1] = (along - drag) / m - g * sin_g
+    out[2] = (normal + lift) / (m * V) - (g / V - centrifugal) * cos_g + 2.0 * omega_gamma
+    out[3] = -(b_a + b_r)
+    out[4] = V * cos_g * ground
+    out[5] = b_a / model.ab_density + b_r / model.rk_density
+    if objective == 0:
+        out[6] = b_a * (1.0 + K / model.ab_density) + b_r * (1.0 + K / model.rk_density)
+    else:
+        out[6] = 1.0
+    return f
+
+
+@kernel
+def rhs_s(h: float, V: float, gamma: float, m: float, alpha: float, pi_a: float, pi_r: float,
+          model: VehicleModel, atm_table: AtmosphereTable, omega_gamma: float, radius: float, flat_earth: bool,
+          K: float, objective: int, out: np.ndarray) -> None:
+    """Time derivative of the state at one point: the kernel of :func:`eom_rhs` (unchecked).
+
+    Parameters
+    ----------
+    h : float
+        Altitude. [m]
+    V : float
+        Speed relative to the rotating Earth, > 0. [m s-1]
+    gamma : float
+        Flight-path angle. [rad]
+    m : float
+        Mass. [kg]
+    alpha : float
+        Angle of attack. [rad]
+    pi_a, pi_r : float
+        Air-breather and rocket throttles. [1]
+    model : VehicleModel
+    atm_table : AtmosphereTable
+    omega_gamma : float
+        Coriolis term Ω_γ (0 on a flat Earth). [rad s-1]
+    radius : float
+        Earth radius R. [m]
+    flat_earth : bool
+        R → ∞, g = g_s.
+    K : float
+        Fuel-volume weight of the cost, ≥ 0. [kg m-3]
+    objective : int
+        :data:`OBJECTIVES` code: 0 fuel (cost rate β_a (1 + K/ρ_a) + β_r (1 + K/ρ_r)),
+        1 time (cost rate 1).
+    out : ndarray of float64, length ≥ 7
+        Receives d/dt of (h [m], V [m s-1], γ [rad], m [kg], range [m], fuel volume
+        [m3], cost [kg or s]), in those units per second; the rest is left alone.
+
+    Returns
+    -------
+    None
+
+    Notes
+    -----
+    The equations are those of :func:`eom_rhs`.
+    """
+    rhs_forces_s(h, V, gamma, m, alpha, pi_a, pi_r, model, atm_table, omega_gamma, radius, flat_earth, K,
+                 objective, out)
+
+
+# --------------------------------------------------------------------------------------
+# Arrays (compiled loops over the kernels)
+
+@jit
+def _forces_loop(model, atm_table, h, V, m, alpha, pi_a, pi_r, radius, flat_earth, out):
+    for k in range(h.shape[0]):
+        f = forces_s(model, atm_table, h[k], V[k], m[k], alpha[k], pi_a[k], pi_r[k], radius, flat_earth)
+        for i in range(10):
+            out[i, k] = f[i]
+
+
+@jit
+def _rhs_loop(h, V, gamma, m, alpha, pi_a, pi_r, model, atm_table, omega_gamma, radius, flat_earth, K, objective,
+              out):
+    d = np.empty(7)
+    for k in range(h.shape[0]):
+        rhs_s(h[k], V[k], gamma[k], m[k], alpha[k], pi_a[k], pi_r[k], model, atm_table, omega_gamma, radius,
+              flat_earth, K, objective, d)
+        for i in range(7):
+            out[i, k] = d[i]
 
 
 def forces(model: VehicleModel, atmosphere: AtmosphereTable, h, V, m, alpha, pi_a, pi_r, *,
@@ -80,35 +263,12 @@ def forces(model: VehicleModel, atmosphere: AtmosphereTable, h, V, m, alpha, pi_
     Returns
     -------
     Forces
-
-    Notes
-    -----
-    ``T_V = f_V [π_a T_Ma cos(α+ζ_a) + π_r T_Mr cos(α+ζ_r)]``, the same with sin for
-    T_γ; ``β = π_a β_a,max + π_r β_r,max``.
+        Each field of the broadcast shape of the inputs: :func:`forces_s` at every point.
     """
-    h = np.asarray(h, dtype=np.float64)
-    V = np.asarray(V, dtype=np.float64)
-    atm = atmosphere_state(atmosphere, h)
-    mach = V / atm.speed_of_sound
-    q = 0.5 * atm.density * V * V
-    cl, cd = aerodynamic_coefficients(model, mach, alpha)
-    lift = q * model.area * cl
-    drag = q * model.area * cd
-    t_a, b_a = airbreather_max_thrust(model, mach, V, h, alpha, atm)
-    t_r, b_r = rocket_max_thrust(model, atm.pressure)
-    t_a = pi_a * t_a
-    t_r = pi_r * t_r
-    ang_a = alpha + model.ab_offset
-    ang_r = alpha + model.rk_offset
-    f_v = model.thrust_vector_factor
-    along = f_v * (t_a * np.cos(ang_a) + t_r * np.cos(ang_r))
-    normal = f_v * (t_a * np.sin(ang_a) + t_r * np.sin(ang_r))
-    if flat_earth:
-        g = np.full(h.shape, G_STANDARD)
-    else:
-        g = G_STANDARD * (radius / (radius + h)) ** 2
-    n = (lift + normal) / (m * g)
-    return Forces(mach, q, lift, drag, along, normal, pi_a * b_a, pi_r * b_r, g, n)
+    shape, flat = flat_inputs(h, V, m, alpha, pi_a, pi_r)
+    out = np.empty((len(Forces._fields), flat[0].shape[0]))
+    _forces_loop(model, atmosphere, *flat, float(radius), bool(flat_earth), out)
+    return Forces(*out.reshape((len(Forces._fields),) + shape))
 
 
 def eom_rhs(state, alpha, pi_a, pi_r, *, vehicle: VehicleModel | Vehicle, atmosphere: AtmosphereTable | Atmosphere,
@@ -141,8 +301,8 @@ def eom_rhs(state, alpha, pi_a, pi_r, *, vehicle: VehicleModel | Vehicle, atmosp
 
     Returns
     -------
-    ndarray, shape of the broadcast state
-        d(state)/dt.
+    ndarray, shape (7,) + the broadcast shape of ``state[0]``, ``alpha``, ``pi_a``, ``pi_r``
+        d(state)/dt: :func:`rhs_s` at every point.
 
     Notes
     -----
@@ -172,31 +332,8 @@ def eom_rhs(state, alpha, pi_a, pi_r, *, vehicle: VehicleModel | Vehicle, atmosp
     state = np.asarray(state, dtype=np.float64)
     if state.shape[:1] != (len(STATE_NAMES),):
         raise ValueError(f"state has shape {state.shape}; expected ({len(STATE_NAMES)}, ...) for {STATE_NAMES}")
-    return _rhs(state, alpha, pi_a, pi_r, model, table, float(omega_gamma), float(radius), bool(flat_earth),
-                float(K), OBJECTIVES[objective])
-
-
-def _rhs(state, alpha, pi_a, pi_r, model, table, omega_gamma, radius, flat_earth, K, objective):
-    """The unchecked kernel of :func:`eom_rhs`."""
-    h, V, gamma, m = state[0], state[1], state[2], state[3]
-    f = forces(model, table, h, V, m, alpha, pi_a, pi_r, radius=radius, flat_earth=flat_earth)
-    sin_g = np.sin(gamma)
-    cos_g = np.cos(gamma)
-    if flat_earth:
-        centrifugal = 0.0
-        ground = 1.0
-    else:
-        centrifugal = V / (radius + h)
-        ground = radius / (radius + h)
-    out = np.empty(np.broadcast_shapes(state.shape, (len(STATE_NAMES),) + f.mach.shape))
-    out[0] = V * sin_g
-    out[1] = (f.thrust_along - f.drag) / m - f.gravity * sin_g
-    out[2] = (f.thrust_normal + f.lift) / (m * V) - (f.gravity / V - centrifugal) * cos_g + 2.0 * omega_gamma
-    out[3] = -(f.beta_a + f.beta_r)
-    out[4] = V * cos_g * ground
-    out[5] = f.beta_a / model.ab_density + f.beta_r / model.rk_density
-    if objective == 0:
-        out[6] = f.beta_a * (1.0 + K / model.ab_density) + f.beta_r * (1.0 + K / model.rk_density)
-    else:
-        out[6] = 1.0
-    return out
+    shape, flat = flat_inputs(state[0], state[1], state[2], state[3], alpha, pi_a, pi_r)
+    out = np.empty((len(STATE_NAMES), flat[0].shape[0]))
+    _rhs_loop(*flat, model, table, float(omega_gamma), float(radius), bool(flat_earth), float(K),
+              OBJECTIVES[objective], out)
+    return out.reshape((len(STATE_NAMES),) + shape)

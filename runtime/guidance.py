@@ -20,8 +20,12 @@ from typing import NamedTuple
 import numpy as np
 
 from .constants import G_STANDARD
-from .scalar import (_normal_residual_s, alpha_for_load_factor_s, atmosphere_s, forces_s, gravity_s, jit,
-                     normal_terms_s, rhs_forces_s, rhs_s)
+from .alpha import alpha_for_load_factor_s, normal_terms_s
+from .alpha import normal_residual_s as _normal_residual_s
+from .atmosphere import atmosphere_s
+from .earth import gravity_s
+from .eom import forces_s, rhs_forces_s, rhs_s
+from .jit import jit
 
 #: Variables of :attr:`Guide.values`, in order.
 GUIDE_VARIABLES = ("h", "P", "Phi", "fuel_flow", "pi_a", "pi_r", "valid")

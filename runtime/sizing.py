@@ -49,8 +49,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-from .vehicle import SIZING_SUFFIX, VehicleModel, names_a_file
+from .vehicle import SIZING_SUFFIX, names_a_file
 from .vehicle_file import VehicleFileError, _Section, read_input_file, show_value, toml_text
+from .vehicle_model import VehicleModel
 
 __all__ = ["CLOSURE_STATUS", "Sizing", "SizingError", "close_vehicle", "load_sizing", "scaled_model"]
 

@@ -8,8 +8,7 @@ Random valid inputs never give NaN, and the invariants hold:
   crossing angle; the exact-cos γ variant is finite too; bad inputs raise ValueError.
 * ``energy_height`` / ``altitude_from_energy`` / ``speed_from_energy`` round trips.
 * ``eom_rhs`` on both shipped vehicles: finite, the energy identity
-  ``dE/dt = V (T_V − D)/(m g_s)``, mass rate ≤ 0, and the compiled scalar kernel
-  ``rhs_s`` equal to it to 1e-12.
+  ``dE/dt = V (T_V − D)/(m g_s)``, mass rate ≤ 0.
 * ``lookup`` in the shipped ssto table: finite V, h inside the table wherever the nodes
   around the query are valid (columns with other jumps below E included).
 """
@@ -25,7 +24,6 @@ from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 import eclimb
-from eclimb.runtime import scalar as S
 from eclimb.runtime.constants import EARTH_RADIUS, EARTH_ROTATION_RATE, G_STANDARD
 
 R = EARTH_RADIUS
@@ -232,7 +230,7 @@ def test_spherical_energy_below_flat(h, V):
 
 
 # --------------------------------------------------------------------------------------
-# Equations of motion (runtime/eom.py, runtime/scalar.py)
+# Equations of motion (runtime/eom.py)
 
 @functools.lru_cache(maxsize=None)
 def _vehicle(name):
@@ -307,12 +305,6 @@ def _check_eom(name, s):
         assert d[6] == pytest.approx(-d[3] + s["K"] * d[5], rel=1e-12, abs=1e-300)
     else:
         assert d[6] == 1.0
-    # the compiled scalar kernel
-    out = np.full(7, np.nan)
-    code = 0 if s["objective"] == "fuel" else 1
-    S.rhs_s(s["h"], s["V"], s["gamma"], s["m"], s["alpha"], s["pi_a"], s["pi_r"], v.model, atm.table, s["omega"], R,
-            s["flat"], s["K"], code, out)
-    np.testing.assert_allclose(out, d, rtol=1e-12, atol=0.0)
 
 
 @SLOW

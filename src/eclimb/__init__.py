@@ -26,7 +26,7 @@ __version__ = "0.1.0"
 DEFAULT_VEHICLE = "ssto"
 
 #: Names served lazily by __getattr__: from eclimb.pipeline (which imports dask), the
-#: flight runtime (which imports numba, about half a second) and the Dymos bridge.
+#: flight runtime (its compiled guidance and integrator) and the Dymos bridge.
 _LAZY = {
     "energy_state": "eclimb.pipeline.energy_state",
     "vertex_values": "eclimb.pipeline.energy_state",

@@ -20,7 +20,8 @@ from eclimb.runtime.atmosphere import atmosphere_state
 from eclimb.runtime.constants import EARTH_ROTATION_RATE, G_STANDARD
 from eclimb.runtime.eom import forces
 from eclimb.runtime.interpolation import table1d
-from eclimb.runtime.vehicle import AERO_POLAR, airbreather_max_thrust, rocket_max_thrust
+from eclimb.runtime.propulsion import airbreather_max_thrust, rocket_max_thrust
+from eclimb.runtime.vehicle_model import AERO_POLAR
 
 OMEGA = EARTH_ROTATION_RATE  # eastward at the equator
 

@@ -238,7 +238,7 @@ def test_vectorised_shapes(atm, shape):
     s = atm(z)
     for f in AtmosphereState._fields:
         assert np.shape(getattr(s, f)) == shape, f
-    # Elementwise: the vectorised call equals the scalar calls (same arithmetic).
+    # Elementwise: an array gives the numbers its elements give one by one.
     flat = np.ravel(z)
     for k in range(flat.size):
         one = atm(float(flat[k]))

@@ -6,7 +6,7 @@ from scipy.integrate import solve_ivp
 
 import eclimb
 from eclimb.runtime.constants import EARTH_RADIUS, EARTH_ROTATION_RATE, G_STANDARD
-from eclimb.runtime.eom import eom_rhs, forces
+from eclimb.runtime.eom import Forces, eom_rhs, forces, rhs_forces_s
 
 R = EARTH_RADIUS
 
@@ -138,6 +138,21 @@ def test_level_flight_load_factor_and_broadcast(f4, atmosphere):
         np.testing.assert_array_equal(one, batch[:, k])
     f = forces(f4.model, atmosphere.table, s[0], s[1], s[3], alpha, 1.0, 0.0, flat_earth=True)
     np.testing.assert_allclose(f.load_factor * s[3] * G_STANDARD, f.lift + f.thrust_normal, rtol=1e-14)
+
+
+def test_one_state_kernel_for_the_flight(ssto, atmosphere):
+    """rhs_forces_s (the flight's call) writes d/dt into out[:7] only and returns the forces
+    in the order of Forces."""
+    s = np.array([25_000.0, 1_800.0, 0.05, 140_000.0, 0.0, 0.0, 0.0])
+    out = np.full(9, np.nan)
+    f = rhs_forces_s(s[0], s[1], s[2], s[3], 0.04, 1.0, 0.3, ssto.model, atmosphere.table, 1e-5, R, False, 20.0, 0,
+                     out)
+    d = eom_rhs(s, 0.04, 1.0, 0.3, vehicle=ssto, atmosphere=atmosphere, omega_gamma=1e-5, K=20.0)
+    np.testing.assert_array_equal(out[:7], d)
+    assert np.isnan(out[7:]).all()
+    assert len(f) == len(Forces._fields)
+    ref = forces(ssto.model, atmosphere.table, s[0], s[1], s[3], 0.04, 1.0, 0.3)
+    assert f == tuple(float(x) for x in ref)
 
 
 @pytest.mark.parametrize("kwargs, match", [

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import eclimb
-from eclimb.runtime import scalar
+from eclimb.runtime import jit
 from eclimb.runtime.constants import EARTH_RADIUS
 from eclimb.runtime.flight import TRAJECTORY_VARIABLES
 from eclimb.runtime.guidance import STOP_REASONS
@@ -265,10 +265,10 @@ def _short_mission():
 _NO_JIT_SCRIPT = f"""
 import json
 import eclimb
-from eclimb.runtime import scalar
+from eclimb.runtime import jit
 from eclimb.runtime.mission import End
 ds = eclimb.fly("f4", {_SHORT})
-out = {{"jit": scalar.JIT_ENABLED, "status": ds.attrs["status"], "rows": int(ds.sizes["t"]),
+out = {{"jit": jit.JIT_ENABLED, "status": ds.attrs["status"], "rows": int(ds.sizes["t"]),
         "final_time": ds.attrs["final_time"], "mission": {_SHORT}.to_dict()}}
 for name in ("t", "h", "V", "gamma", "m", "cost"):
     out[name] = ds[name].values.tolist()
@@ -280,7 +280,7 @@ _COMPARED = ("t", "h", "V", "gamma", "m", "cost")
 
 
 def test_compiled_equals_plain_python(gd_f4):
-    if not scalar.JIT_ENABLED:
+    if not jit.JIT_ENABLED:
         pytest.skip("the kernels are not compiled here (numba absent or ECLIMB_NO_JIT set): nothing to compare")
     env = dict(os.environ, ECLIMB_NO_JIT="1")
     proc = subprocess.run([sys.executable, "-c", _NO_JIT_SCRIPT], env=env, capture_output=True, text=True,

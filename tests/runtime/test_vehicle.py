@@ -195,7 +195,8 @@ def _on_q_max(vehicle, atmosphere, mach):
 
 def test_ssto_envelope_limits_bind_where_the_data_says(ssto, atmosphere):
     """Data README: on q_max the duct limit binds at about M 4.1-6.85 and heating takes over at M 12."""
-    from eclimb.runtime.vehicle import duct_pressure, stagnation_heating
+    from eclimb.runtime.aerodynamics import stagnation_heating
+    from eclimb.runtime.propulsion import duct_pressure
 
     m = ssto.model
     ratio = {}
@@ -209,7 +210,8 @@ def test_ssto_envelope_limits_bind_where_the_data_says(ssto, atmosphere):
 
 
 def test_envelope_formulas_closed_forms(ssto, f4):
-    from eclimb.runtime.vehicle import duct_pressure, stagnation_heating
+    from eclimb.runtime.aerodynamics import stagnation_heating
+    from eclimb.runtime.propulsion import duct_pressure
 
     m = ssto.model
     # below the ψ cap the compression is the isentropic-with-efficiency relation; at M 0 no compression
