@@ -28,27 +28,7 @@ def lift_coefficient_s(model: VehicleModel, mach: float, alpha: float) -> float:
 
 @kernel
 def aero_s(model: VehicleModel, mach: float, alpha: float) -> tuple:
-    """Lift and drag coefficients at one point: the kernel of :func:`aerodynamic_coefficients`.
-
-    Parameters
-    ----------
-    model : VehicleModel
-    mach : float
-        Mach number. [1]
-    alpha : float
-        Angle of attack. [rad]
-
-    Returns
-    -------
-    cl, cd : float
-        Lift and drag coefficients on the reference area. [1]
-
-    Notes
-    -----
-    ``table`` model: CL(M, α), CD(M, α) interpolated (PCHIP axis by axis by default,
-    clamped at the table's edges). ``polar`` model: CL = CLα(M) α and
-    CD = CD0(M) + κ(M) CLα(M) α² (Bryson's F-4 form).
-    """
+    """(CL, CD) [1] at one (Mach [1], α [rad]): the kernel of :func:`aerodynamic_coefficients`."""
     if model.aero_model == AERO_TABLE:
         return interp2d_s(model.lift, mach, alpha), interp2d_s(model.drag, mach, alpha)
     cla = interp1d_s(model.lift_slope, mach)
@@ -78,6 +58,12 @@ def aerodynamic_coefficients(model: VehicleModel, mach, alpha) -> tuple[np.ndarr
     -------
     CL, CD : ndarray
         Lift and drag coefficients on the reference area, of the broadcast shape. [1]
+
+    Notes
+    -----
+    ``table`` model: CL(M, α), CD(M, α) interpolated (PCHIP axis by axis by default,
+    clamped at the table's edges). ``polar`` model: CL = CLα(M) α and
+    CD = CD0(M) + κ(M) CLα(M) α² (Bryson's F-4 form).
     """
     shape, (fm, fa) = flat_inputs(mach, alpha)
     out = np.empty((2, fm.shape[0]))

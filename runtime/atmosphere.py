@@ -69,32 +69,8 @@ class AtmosphereTable(NamedTuple):
 
 @kernel
 def atmosphere_s(table: AtmosphereTable, h: float) -> tuple:
-    """Ambient state at one altitude: the kernel of :func:`atmosphere_state`.
-
-    Parameters
-    ----------
-    table : AtmosphereTable
-        The tabulated atmosphere (``Atmosphere.table``).
-    h : float
-        Geometric altitude above the surface. [m]
-
-    Returns
-    -------
-    temperature : float
-        [K]
-    pressure : float
-        [Pa]
-    density : float
-        [kg m-3]
-    speed_of_sound : float
-        [m s-1]
-
-    Notes
-    -----
-    Linear interpolation of ln p, ln ρ, T and a on the uniform grid; the first cell is
-    continued below the grid; above it T and a are held and ln p, ln ρ continue with
-    the top cell's slopes (isothermal, module docstring). NaN in, NaN out.
-    """
+    """(temperature [K], pressure [Pa], density [kg m-3], speed of sound [m s-1]) at one
+    geometric altitude ``h`` [m]: the kernel of :func:`atmosphere_state` (NaN in, NaN out)."""
     n = table.temperature.shape[0]
     x = (h - table.h0) / table.dh
     top = float(n - 1)
@@ -135,6 +111,11 @@ def atmosphere_state(table: AtmosphereTable, h) -> AtmosphereState:
     AtmosphereState
         Temperature [K], pressure [Pa], density [kg m-3], speed of sound [m s-1], each
         with the shape of ``h``: :func:`atmosphere_s` at every altitude.
+
+    Notes
+    -----
+    Linear interpolation of ln p, ln ρ, T and a on the uniform grid; below the grid the
+    first cell is continued, above it the atmosphere is isothermal (module docstring).
     """
     shape, (fh,) = flat_inputs(h)
     out = np.empty((4, fh.shape[0]))

@@ -29,22 +29,8 @@ def _check_radius(radius: float) -> None:
 
 @kernel
 def gravity_s(h: float, radius: float, flat_earth: bool) -> float:
-    """Local gravitational acceleration at one altitude: the kernel of :func:`gravity`.
-
-    Parameters
-    ----------
-    h : float
-        Altitude. [m]
-    radius : float
-        Earth radius R, > 0 (not checked). [m]
-    flat_earth : bool
-        If True, g = g_s.
-
-    Returns
-    -------
-    float
-        ``g = g_s (R/(R+h))²``. [m s-2]
-    """
+    """g [m s-2] at altitude ``h`` [m] for the Earth radius ``radius`` [m] (> 0, not
+    checked), or g_s with ``flat_earth``: the kernel of :func:`gravity`."""
     if flat_earth:
         return G_STANDARD
     r = radius / (radius + h)

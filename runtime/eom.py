@@ -70,40 +70,9 @@ class Forces(NamedTuple):
 @kernel
 def forces_s(model: VehicleModel, atm_table: AtmosphereTable, h: float, V: float, m: float, alpha: float,
              pi_a: float, pi_r: float, radius: float, flat_earth: bool) -> tuple:
-    """Aerodynamic and propulsive forces and flows at one state (paper Eqs. 4; METHOD §4).
-
-    Parameters
-    ----------
-    model : VehicleModel
-    atm_table : AtmosphereTable
-    h : float
-        Altitude. [m]
-    V : float
-        Speed. [m s-1]
-    m : float
-        Mass. [kg]
-    alpha : float
-        Angle of attack. [rad]
-    pi_a, pi_r : float
-        Air-breather and rocket throttles. [1]
-    radius : float
-        Earth radius R. [m]
-    flat_earth : bool
-        Constant g = g_s.
-
-    Returns
-    -------
-    tuple of 10 floats
-        In the order of :class:`Forces`: Mach [1], dynamic pressure q [Pa], lift L [N],
-        drag D [N], thrust along the velocity T_V [N], thrust normal to it T_γ [N],
-        air-breather fuel flow β_a [kg s-1], rocket propellant flow β_r [kg s-1], local
-        gravity g [m s-2], load factor n = (L + T_γ)/(m g) [1].
-
-    Notes
-    -----
-    ``T_V = f_V [π_a T_Ma cos(α+ζ_a) + π_r T_Mr cos(α+ζ_r)]``, the same with sin for
-    T_γ; ``β = π_a β_a,max + π_r β_r,max``.
-    """
+    """Forces and flows at one state: the kernel of :func:`forces` (same arguments, as
+    floats; ``radius`` and ``flat_earth`` positional). Returns the 10 floats of
+    :class:`Forces`, in its order and units."""
     temperature, pressure, density, sound = atmosphere_s(atm_table, h)
     mach = V / sound
     q = 0.5 * density * V * V
@@ -170,46 +139,13 @@ def rhs_forces_s(h: float, V: float, gamma: float, m: float, alpha: float, pi_a:
 def rhs_s(h: float, V: float, gamma: float, m: float, alpha: float, pi_a: float, pi_r: float,
           model: VehicleModel, atm_table: AtmosphereTable, omega_gamma: float, radius: float, flat_earth: bool,
           K: float, objective: int, out: np.ndarray) -> None:
-    """Time derivative of the state at one point: the kernel of :func:`eom_rhs` (unchecked).
+    """Time derivative of the state at one point: the kernel of :func:`eom_rhs`, unchecked.
 
-    Parameters
-    ----------
-    h : float
-        Altitude. [m]
-    V : float
-        Speed relative to the rotating Earth, > 0. [m s-1]
-    gamma : float
-        Flight-path angle. [rad]
-    m : float
-        Mass. [kg]
-    alpha : float
-        Angle of attack. [rad]
-    pi_a, pi_r : float
-        Air-breather and rocket throttles. [1]
-    model : VehicleModel
-    atm_table : AtmosphereTable
-    omega_gamma : float
-        Coriolis term Ω_γ (0 on a flat Earth). [rad s-1]
-    radius : float
-        Earth radius R. [m]
-    flat_earth : bool
-        R → ∞, g = g_s.
-    K : float
-        Fuel-volume weight of the cost, ≥ 0. [kg m-3]
-    objective : int
-        :data:`OBJECTIVES` code: 0 fuel (cost rate β_a (1 + K/ρ_a) + β_r (1 + K/ρ_r)),
-        1 time (cost rate 1).
-    out : ndarray of float64, length ≥ 7
-        Receives d/dt of (h [m], V [m s-1], γ [rad], m [kg], range [m], fuel volume
-        [m3], cost [kg or s]), in those units per second; the rest is left alone.
-
-    Returns
-    -------
-    None
-
-    Notes
-    -----
-    The equations are those of :func:`eom_rhs`.
+    The state (h, V > 0, γ, m), the controls and ``omega_gamma``, ``radius``,
+    ``flat_earth``, ``K`` are those of :func:`eom_rhs`, as floats, with the vehicle's
+    ``model`` and ``atm_table`` (:class:`~.atmosphere.AtmosphereTable`); ``objective`` is
+    the :data:`OBJECTIVES` code. ``out`` (float64, length ≥ 7) receives d/dt of the 7
+    components of :data:`STATE_NAMES` in their units per second; the rest is left alone.
     """
     rhs_forces_s(h, V, gamma, m, alpha, pi_a, pi_r, model, atm_table, omega_gamma, radius, flat_earth, K,
                  objective, out)
@@ -264,6 +200,11 @@ def forces(model: VehicleModel, atmosphere: AtmosphereTable, h, V, m, alpha, pi_
     -------
     Forces
         Each field of the broadcast shape of the inputs: :func:`forces_s` at every point.
+
+    Notes
+    -----
+    ``T_V = f_V [π_a T_Ma cos(α+ζ_a) + π_r T_Mr cos(α+ζ_r)]``, the same with sin for
+    T_γ; ``β = π_a β_a,max + π_r β_r,max``.
     """
     shape, flat = flat_inputs(h, V, m, alpha, pi_a, pi_r)
     out = np.empty((len(Forces._fields), flat[0].shape[0]))

@@ -24,41 +24,10 @@ __all__ = ["airbreather_s", "rocket_s", "airbreather_max_thrust", "rocket_max_th
 @kernel
 def airbreather_s(model: VehicleModel, mach: float, V: float, h: float, alpha: float, temperature: float,
                   pressure: float, density: float, speed_of_sound: float) -> tuple:
-    """Air-breather thrust and fuel flow at π_a = 1, at one point: the kernel of
-    :func:`airbreather_max_thrust`.
-
-    Parameters
-    ----------
-    model : VehicleModel
-    mach : float
-        Mach number. [1]
-    V : float
-        Airspeed. [m s-1]
-    h : float
-        Altitude. [m]
-    alpha : float
-        Angle of attack. [rad]
-    temperature, pressure, density, speed_of_sound : float
-        Ambient state at ``h`` (:func:`~.atmosphere.atmosphere_s`). [K, Pa, kg m-3, m s-1]
-
-    Returns
-    -------
-    max_thrust : float
-        Thrust along the engine axis. [N]
-    max_fuel_flow : float
-        Fuel mass flow at that thrust. [kg s-1]
-
-    Notes
-    -----
-    ``thrust_table``: T(M, h) from the table (clipped at zero), β = T/(g_s Isp).
-    ``capture_area`` (paper's model, METHOD §4): T = e(M) f_st ṁ_air Isp_a(M) g_s with
-    ṁ_air = ρ V A_c and A_c = CT_φ1(M) V (1 + k_α α) / (2 f_st Isp_φ1(M) g_s); fuel
-    flow β = e f_st ṁ_air. With a low-speed mode, below its blend the thrust is the
-    turbojet lapse T_SLS·max(0, δ0 [1 − 0.3(θ0 − 1) − 0.1√M − 1.5 max(θ0 − TR, 0)/(1.5 + M)])
-    (Mattingly Eq. 2.55a) and both are blended with w = s²(3 − 2s). Above the
-    engine's Mach limit there is no thrust and no flow (the duct is closed). Zero for
-    a vehicle without an air-breather. ``speed_of_sound`` is not used (kept for a
-    uniform signature).
+    """(thrust along the engine axis [N], fuel flow [kg s-1]) of the air-breather at π_a = 1
+    at one point: the kernel of :func:`airbreather_max_thrust`, which documents the
+    model. ``temperature, pressure, density, speed_of_sound`` are the ambient state at
+    ``h`` (:func:`~.atmosphere.atmosphere_s`); the speed of sound is not used.
     """
     if model.ab_model == NONE:
         return 0.0, 0.0
@@ -100,24 +69,8 @@ def airbreather_s(model: VehicleModel, mach: float, V: float, h: float, alpha: f
 
 @kernel
 def rocket_s(model: VehicleModel, pressure: float) -> tuple:
-    """Rocket thrust and propellant flow at π_r = 1, at one point: the kernel of
-    :func:`rocket_max_thrust`.
-
-    Parameters
-    ----------
-    model : VehicleModel
-    pressure : float
-        Ambient pressure. [Pa]
-
-    Returns
-    -------
-    max_thrust : float
-        ``max(T_vac − p A_e, 0)``, along the nozzle axis. [N]
-    max_flow : float
-        ``T_vac / (g_s Isp_vac)``, independent of altitude. [kg s-1]
-
-    Both are zero for a vehicle without a rocket.
-    """
+    """(thrust along the nozzle axis [N], propellant flow [kg s-1]) of the rocket at π_r = 1
+    at ambient pressure ``pressure`` [Pa]: the kernel of :func:`rocket_max_thrust`."""
     if model.rk_model == NONE:
         return 0.0, 0.0
     thrust = model.rk_vacuum_thrust - pressure * model.rk_exit_area
@@ -163,6 +116,17 @@ def airbreather_max_thrust(model: VehicleModel, mach, V, h, alpha, atm: Atmosphe
         Maximum thrust, along the engine axis, of the broadcast shape. [N]
     beta_a : ndarray
         Fuel mass flow at that thrust. [kg s-1]
+
+    Notes
+    -----
+    ``thrust_table``: T(M, h) from the table (clipped at zero), β = T/(g_s Isp).
+    ``capture_area`` (paper's model, METHOD §4): T = e(M) f_st ṁ_air Isp_a(M) g_s with
+    ṁ_air = ρ V A_c and A_c = CT_φ1(M) V (1 + k_α α) / (2 f_st Isp_φ1(M) g_s); fuel
+    flow β = e f_st ṁ_air. With a low-speed mode, below its blend the thrust is the
+    turbojet lapse T_SLS·max(0, δ0 [1 − 0.3(θ0 − 1) − 0.1√M − 1.5 max(θ0 − TR, 0)/(1.5 + M)])
+    (Mattingly Eq. 2.55a) and both are blended with w = s²(3 − 2s). Above the
+    engine's Mach limit there is no thrust and no flow (the duct is closed). Zero for
+    a vehicle without an air-breather.
     """
     shape, flat = flat_inputs(mach, V, h, alpha, *atm)
     out = np.empty((2, flat[0].shape[0]))
@@ -186,6 +150,8 @@ def rocket_max_thrust(model: VehicleModel, pressure) -> tuple[np.ndarray, np.nda
         ``max(T_vac − p A_e, 0)``, along the nozzle axis, of the shape of ``pressure``. [N]
     beta_r : ndarray
         ``T_vac / (g_s Isp_vac)``, independent of altitude. [kg s-1]
+
+    Both are zero for a vehicle without a rocket.
     """
     shape, (fp,) = flat_inputs(pressure)
     out = np.empty((2, fp.shape[0]))
