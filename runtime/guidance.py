@@ -19,10 +19,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .constants import G_STANDARD
 from .alpha import alpha_for_load_factor_s, normal_terms_s
 from .alpha import normal_residual_s as _normal_residual_s
 from .atmosphere import atmosphere_s
+from .constants import G_STANDARD
 from .earth import gravity_s
 from .eom import forces_s, rhs_forces_s, rhs_s
 from .jit import jit
