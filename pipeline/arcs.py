@@ -13,9 +13,9 @@ import numpy as np
 import xarray as xr
 
 from eclimb.runtime.earth import energy_height
+from eclimb.runtime.errors import show_value
 from eclimb.runtime.flight import checked_table_vehicle
 from eclimb.runtime.vehicle import Vehicle
-from eclimb.runtime.vehicle_file import show_value
 
 from .build import table_column_inputs
 from .energy_state import make_problem

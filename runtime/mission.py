@@ -46,7 +46,8 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 from .constants import EARTH_RADIUS, G_STANDARD
 from .earth import coriolis_omega_gamma, energy_height
-from .vehicle_file import read_input_file, show_value, toml_text
+from .errors import MissionError, show_value
+from .vehicle_file import read_input_file, toml_text
 
 __all__ = [
     "MissionError",
@@ -66,10 +67,6 @@ ALTITUDE_MAX = 1.0e6
 _END_KINDS = ("point", "energy", "orbit")
 _ONE_END = ("expected exactly one kind of end: a target point (altitude_m with speed_m_s or mach), "
             "energy_m alone, or orbit_altitude_m alone")
-
-
-class MissionError(ValueError):
-    """A mission is malformed; the message names the source, the key path, the value and the expectation."""
 
 
 # --------------------------------------------------------------------------------------

@@ -50,7 +50,8 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 from .vehicle import SIZING_SUFFIX, VehicleModel, names_a_file
-from .vehicle_file import VehicleFileError, _Section, read_input_file, show_value, toml_text
+from .errors import SizingError, VehicleFileError, show_value
+from .vehicle_file import _Section, read_input_file, toml_text
 
 __all__ = ["CLOSURE_STATUS", "Sizing", "SizingError", "close_vehicle", "load_sizing", "scaled_model"]
 
@@ -64,11 +65,6 @@ CLOSURE_STATUS = {
     "not_converged": "the iteration stopped at max_iterations above the tolerance",
     "ascent_failed": "the ascent did not reach its end (its reason in ascent_status)",
 }
-
-
-class SizingError(ValueError):
-    """A sizing file or a closure's input is unusable; the message names the field, value
-    and expectation."""
 
 
 @dataclass(frozen=True)

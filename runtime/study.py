@@ -30,9 +30,8 @@ import numpy as np
 import xarray as xr
 
 from .flight import _BATCH_NUMBERS, Guidance, _as_mission, _guidance, _prepare, _record, fly_batch
-from .mission import End, Mission, MissionError
-from .table import TableError
-from .vehicle_file import show_value
+from .errors import MissionError, TableError, show_value
+from .mission import End, Mission
 
 __all__ = ["OVERRIDES", "with_overrides", "fly_study", "study_points"]
 

@@ -28,7 +28,8 @@ import numpy as np
 import xarray as xr
 
 from .eom import OBJECTIVES
-from .vehicle_file import show_value, special_file_kind
+from .errors import TableError, show_value
+from .vehicle_file import special_file_kind
 
 __all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "check_table", "lookup",
            "table_encoding", "recorded_vehicle_file"]
@@ -81,10 +82,6 @@ _SHA256 = re.compile(r"[0-9a-f]{64}")
 
 #: The largest vehicle file a table's recorded ``vehicle_source`` is read from. [bytes]
 _MAX_VEHICLE_FILE = 1 << 22
-
-
-class TableError(ValueError):
-    """A file that is not a usable energy-state table."""
 
 
 def table_encoding(ds: xr.Dataset) -> dict:

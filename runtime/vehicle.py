@@ -22,7 +22,8 @@ import numpy as np
 from .atmosphere import AtmosphereState
 from .constants import G_STANDARD
 from .interpolation import Table1D, Table2D, interp1d, interp2d, table1d, table2d
-from .vehicle_file import VehicleFileError, read_vehicle_file
+from .errors import VehicleFileError
+from .vehicle_file import read_vehicle_file
 
 __all__ = [
     "Vehicle",

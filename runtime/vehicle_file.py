@@ -35,6 +35,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 from .constants import G_STANDARD
+from .errors import VehicleFileError, show_value
 from .units import UNITS, si_unit, to_si
 
 __all__ = ["VehicleDocument", "VehicleFileError", "read_vehicle_file", "parse_vehicle", "read_input_file",
@@ -154,18 +155,6 @@ class VehicleDocument(NamedTuple):
     description: str
     provenance: dict
 
-
-class VehicleFileError(ValueError):
-    """A vehicle file is malformed; the message names the file, field, value and expectation."""
-
-
-def show_value(value: Any) -> str:
-    """A value for a one-line error message: its repr, shortened, without numpy's type
-    names (``nan``, not ``np.float64(nan)``)."""
-    if hasattr(value, "item") and getattr(value, "ndim", None) == 0:
-        value = value.item()
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."
 
 
 

@@ -13,12 +13,12 @@ from eclimb.runtime.earth import (
     speed_from_energy,
 )
 from eclimb.runtime.eom import STATE_NAMES, eom_rhs, forces
-from eclimb.runtime.mission import Mission, MissionError, default_mission, load_mission, shipped_missions
-from eclimb.runtime.sizing import Sizing, SizingError, close_vehicle, load_sizing
-from eclimb.runtime.table import TableError, lookup, open_table
+from eclimb.runtime.errors import EclimbError, MissionError, SizingError, TableError, VehicleFileError
+from eclimb.runtime.mission import Mission, default_mission, load_mission, shipped_missions
+from eclimb.runtime.sizing import Sizing, close_vehicle, load_sizing
+from eclimb.runtime.table import lookup, open_table
 from eclimb.runtime.transition import TransitionSpeed, crossing_angle, transition_speed
 from eclimb.runtime.vehicle import Vehicle, load_vehicle, shipped_vehicles
-from eclimb.runtime.vehicle_file import VehicleFileError
 
 __version__ = "0.1.0"
 
@@ -60,6 +60,7 @@ __all__ = [
     "STATE_NAMES",
     "Atmosphere",
     "AtmosphereState",
+    "EclimbError",
     "Guidance",
     "Mission",
     "MissionError",

@@ -531,6 +531,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # eclimb ... | head: the reader has gone; quietly, as Python's docs advise
         _stdout_to_devnull()
         return 128 + 13  # as if killed by SIGPIPE (what a shell reports for yes | head)
+    # ValueError: eclimb.EclimbError, the base of every domain error (a table, mission, vehicle or
+    # sizing file refused), and the plain ValueErrors of options checked where they are used
     except (ValueError, OSError) as exc:
         if args.debug:
             raise

@@ -11,7 +11,8 @@ import pytest
 import eclimb
 from eclimb import cli
 from eclimb.runtime.eom import eom_rhs
-from eclimb.runtime.sizing import CLOSURE_STATUS, SizingError, _solve, close_vehicle, load_sizing, scaled_model
+from eclimb.runtime.errors import SizingError
+from eclimb.runtime.sizing import CLOSURE_STATUS, _solve, close_vehicle, load_sizing, scaled_model
 
 PAYLOAD, PAYLOAD_VOLUME = 11_340.0, 150.0
 

@@ -10,7 +10,7 @@ import pytest
 import xarray as xr
 
 import eclimb
-from eclimb.runtime.mission import MissionError
+from eclimb.runtime.errors import MissionError
 from eclimb.runtime.study import study_points, with_overrides
 
 MASSES = [17000.0, 19000.0]

@@ -14,7 +14,8 @@ import pytest
 import xarray as xr
 
 import eclimb
-from eclimb.runtime.table import TableError, check_table
+from eclimb.runtime.errors import TableError
+from eclimb.runtime.table import check_table
 
 
 @pytest.fixture(scope="module")

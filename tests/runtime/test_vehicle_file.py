@@ -23,11 +23,12 @@ from pathlib import Path
 
 import pytest
 
-from eclimb.runtime.mission import MissionError, load_mission
-from eclimb.runtime.sizing import SizingError, load_sizing
+from eclimb.runtime.errors import MissionError, SizingError, VehicleFileError
+from eclimb.runtime.mission import load_mission
+from eclimb.runtime.sizing import load_sizing
 from eclimb.runtime.units import UNITS
 from eclimb.runtime.vehicle import load_vehicle, shipped_vehicles
-from eclimb.runtime.vehicle_file import MAX_TOML_BYTES, VehicleFileError
+from eclimb.runtime.vehicle_file import MAX_TOML_BYTES
 
 VEHICLES = resources.files("eclimb.runtime.vehicles")
 TEXT = {name: VEHICLES.joinpath(f"{name}.toml").read_text(encoding="utf-8") for name in ("ssto", "f4", "f4_1969")}
