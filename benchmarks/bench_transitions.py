@@ -21,7 +21,7 @@ import numpy as np
 import eclimb
 from eclimb.pipeline.build import mass_transitions, table_column_inputs
 from eclimb.pipeline.energy_state import make_problem
-from eclimb.pipeline.transitions import TRANSITION_STATUS
+from eclimb.runtime.schema import TRANSITION_STATUS
 
 
 def _column(name: str):

@@ -14,12 +14,13 @@ import xarray as xr
 
 from eclimb.runtime.earth import energy_height
 from eclimb.runtime.errors import show_value
+from eclimb.runtime.schema import TRANSITION_STATUS
 from eclimb.runtime.flight import checked_table_vehicle
 from eclimb.runtime.vehicle import Vehicle
 
 from .build import table_column_inputs
 from .energy_state import make_problem
-from .transitions import TRANSITION_STATUS, _lane_interp, _side_nodes, fly_arcs, node_branch_state
+from .transitions import _lane_interp, _side_nodes, fly_arcs, node_branch_state
 
 __all__ = ["transition_arcs"]
 

@@ -25,12 +25,13 @@ import xarray as xr
 from eclimb.runtime.atmosphere import Atmosphere
 from eclimb.runtime.atomic import atomic_write, remove_stale_temporaries, temporary_name_pattern
 from eclimb.runtime.earth import coriolis_omega_gamma
-from eclimb.runtime.table import TABLE_FORMAT, table_encoding
+from eclimb.runtime.schema import (BRANCH_DIMS, BRANCH_VARIABLES, CHOICE_VARIABLES, CONSTRAINTS, FLOWN_AXES, JUMP_DIMS,
+                                   JUMP_KINDS, JUMP_VARIABLES, TABLE_FORMAT, TRANSITION_DIMS, TRANSITION_STATUS,
+                                   TRANSITION_VARIABLES, flag_attrs)
+from eclimb.runtime.table import table_encoding
 from eclimb.runtime.vehicle import Vehicle, load_vehicle
 
 from .energy_state import (
-    BRANCH_VARIABLES,
-    CONSTRAINTS,
     DEFAULT_SETTINGS,
     Problem,
     check_inputs,
@@ -41,48 +42,12 @@ from .energy_state import (
     variable_attrs,
 )
 from .grids import GENERIC_DEFAULTS, VEHICLE_DEFAULTS, grid_from_spec, grid_size, parse_grid
-from .jumps import JUMP_KINDS, Jumps, align_jump_slots, find_jump_cells, refine_jumps
+from .jumps import Jumps, align_jump_slots, find_jump_cells, refine_jumps
 from .progress import ProgressBar
-from .transitions import DIVE_N1, DIVE_N2, TRANSITION_STATUS, column_transitions
+from .transitions import DIVE_N1, DIVE_N2, column_transitions
 
 __all__ = ["build_table", "write_table", "reachable_energy", "default_build", "check_table_path",
            "check_table_size"]
-
-JUMP_VARIABLES = {
-    "jump_E": ("m", "energy of the jump, where the two maxima are equal (E bar)"),
-    "jump_V1": ("m s-1", "speed of the branch flown before the jump"),
-    "jump_V2": ("m s-1", "speed of the branch flown after the jump"),
-    "jump_h1": ("m", "altitude of the branch flown before the jump"),
-    "jump_h2": ("m", "altitude of the branch flown after the jump"),
-    "jump_gamma1": ("rad", "flight-path angle of the branch before the jump, sin(gamma) = (dh/dE) P / V "
-                           "(NaN where that exceeds 1: the path is steeper than vertical)"),
-    "jump_gamma2": ("rad", "flight-path angle of the branch after the jump"),
-    "jump_P_over_Phi1": ("m kg-1", "objective of the branch before the jump at E bar (P/Phi, or P for time)"),
-    "jump_P_over_Phi2": ("m kg-1", "objective of the branch after the jump at E bar"),
-}
-
-
-TRANSITION_VARIABLES = {
-    "transition_n1": ("1", "load factor flown on the first arc"),
-    "transition_n2": ("1", "load factor flown on the second arc"),
-    "V_bar": ("m s-1", "crossing speed at E bar by Eq. 19"),
-    "gamma_bar": ("rad", "flight-path angle flown at E bar (full equations)"),
-    "h_bar": ("m", "altitude flown at E bar"),
-    "depart_E": ("m", "departure energy: the first arc from here crosses E bar at V_bar"),
-    "rejoin_E": ("m", "energy where the second arc's path angle crosses the joined branch's (may be below E bar)"),
-    "rejoin_dh": ("m", "altitude above the joined branch at rejoin (left to the tracking law)"),
-    "rejoin_dgamma": ("rad", "path angle minus the joined branch's at rejoin"),
-    "transition_time": ("s", "time from departure to rejoin"),
-    "transition_fuel": ("kg", "fuel burned from departure to rejoin"),
-    "transition_cost": ("kg", "cost from departure to rejoin (fuel + K volume; time in s for the time objective)"),
-    "excess_time": ("s", "transition time minus the energy-state path's over the same energies (instant jump)"),
-    "excess_fuel": ("kg", "transition fuel minus the energy-state path's over the same energies"),
-    "excess_cost": ("kg", "transition cost minus the energy-state path's (s for the time objective)"),
-    "transition_q_peak": ("Pa", "largest dynamic pressure flown from departure to rejoin"),
-    "transition_alpha_peak": ("rad", "largest |angle of attack| flown from departure to rejoin"),
-    "transition_n_low": ("1", "smallest load factor (L + T_gamma)/(m g) flown from departure to rejoin"),
-    "transition_n_high": ("1", "largest load factor flown from departure to rejoin"),
-}
 
 #: Table variable -> key of :func:`~eclimb.pipeline.transitions.column_transitions`' result.
 _TRANSITION_KEYS = {"transition_n1": "n1", "transition_n2": "n2", "transition_q_peak": "q_peak",
@@ -230,11 +195,6 @@ BUILD_MEMORY_FACTOR = 4
 #: Memory assumed where the operating system does not say (os.sysconf). [bytes]
 _FALLBACK_MEMORY = 16 * 2**30
 
-#: Axes a flight moves along, and why (the runtime refuses a table with one node on either:
-#: runtime.flight.Guidance).
-_FLOWN_AXES = {"energy": "a flight changes its energy", "mass": "a flight burns fuel"}
-
-
 def memory_bytes() -> int:
     """The machine's physical memory (``os.sysconf``), or 16 GiB where it does not say. [bytes]"""
     try:
@@ -306,7 +266,7 @@ def _check_flyable(axis: str, n: int, spec, given: dict, v: Vehicle) -> None:
     unit = "m" if axis == "energy" else "kg"
     value = float(parse_grid(spec, axis)[0])
     raise ValueError(f"{_blame(axis, _spec_text(spec), given, v)}: axis {axis!r} has 1 node ({value:g} {unit}); "
-                     f"expected at least 2 to fly ({_FLOWN_AXES[axis]})")
+                     f"expected at least 2 to fly ({FLOWN_AXES[axis]})")
 
 
 def _worker_dies_with(parent: int) -> None:
@@ -457,7 +417,7 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
         except ValueError as exc:
             raise ValueError(f"{_blame(name, text, given, v)}: {exc}") from None
     if require_flyable:
-        for axis in _FLOWN_AXES:
+        for axis in FLOWN_AXES:
             if axis != "energy" or e_spec is not None:
                 _check_flyable(axis, sizes[axis], (e_spec if axis == "energy" else m_spec), given, v)
     atm = Atmosphere.us76()
@@ -522,16 +482,6 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
     return _add_transition_choice(ds, v)
 
 
-#: Variables of :func:`~eclimb.runtime.flight.transition_choice`: units and long name.
-CHOICE_VARIABLES = {
-    "track_cost": ("kg", "cost from choice_E0 to choice_E1 tracking h* straight through the jump with the runtime's "
-                         "law (s for the time objective)"),
-    "pair_cost": ("kg", "the same flying the best pair's transition (the runtime flies it where this is less)"),
-    "choice_E0": ("m", "energy where both flights of the comparison start, on the path"),
-    "choice_E1": ("m", "energy where both stop"),
-}
-
-
 def _add_transition_choice(ds: xr.Dataset, vehicle: Vehicle) -> xr.Dataset:
     """Each jump flown through by the runtime both ways, with the vehicle being built: the
     lookup of transitions="auto"."""
@@ -539,7 +489,7 @@ def _add_transition_choice(ds: xr.Dataset, vehicle: Vehicle) -> xr.Dataset:
 
     choice = transition_choice(ds, vehicle=vehicle)
     for name, (units, long_name) in CHOICE_VARIABLES.items():
-        ds[name] = (("jump", "mass", "K"), choice[name], {"units": units, "long_name": long_name})
+        ds[name] = (JUMP_DIMS, choice[name], {"units": units, "long_name": long_name})
     return ds
 
 
@@ -581,8 +531,7 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
                 key = _TRANSITION_KEYS.get(name, name)
                 tdata[name][slot, :, :, j, k] = trans[key][i]
             tstatus[slot, :, :, j, k] = trans["status"][i]
-    dims = ("branch", "energy", "mass", "K")
-    jdims = ("jump", "mass", "K")
+    dims, jdims, tdims = BRANCH_DIMS, JUMP_DIMS, TRANSITION_DIMS
     out = {}
     for name, (units, long_name) in BRANCH_VARIABLES.items():
         arr = data[name].astype(np.int8) if name == "valid" else data[name]
@@ -590,20 +539,18 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
     for name, (units, long_name) in JUMP_VARIABLES.items():
         out[name] = (jdims, jdata[name], {"units": units, "long_name": long_name})
     out["jump_kind"] = (jdims, jkind, {"long_name": "kind of jump (0: no jump in this slot)",
-                                       "flag_values": np.arange(len(JUMP_KINDS), dtype=np.int8),
-                                       "flag_meanings": " ".join(JUMP_KINDS)})
+                                       **flag_attrs(JUMP_KINDS)})
     for b, when in ((0, "before"), (1, "after")):
         out[f"jump_constraint{b + 1}"] = (jdims, jcon[b], {
             "long_name": f"edge of the feasible set the branch {when} the jump sits on at E bar (its speed is "
                          "the constraint speed there)",
-            "flag_values": np.arange(len(CONSTRAINTS), dtype=np.int8), "flag_meanings": " ".join(CONSTRAINTS)})
+            **flag_attrs(CONSTRAINTS)})
     out["jump_count"] = (("mass", "K"), jcount, {"long_name": "number of jumps at this mass and K"})
-    tdims = ("jump", "n1", "n2", "mass", "K")
     for name, (units, long_name) in TRANSITION_VARIABLES.items():
         out[name] = (tdims, tdata[name], {"units": units, "long_name": long_name})
     out["transition_status"] = (tdims, tstatus, {
         "long_name": "whether the transition was flown (0), or why not; -1: no jump in this slot",
-        "flag_values": np.arange(len(TRANSITION_STATUS), dtype=np.int8), "flag_meanings": " ".join(TRANSITION_STATUS)})
+        **flag_attrs(TRANSITION_STATUS)})
     # the best pair of each jump by excess cost, among those flown
     n_pairs = len(DIVE_N1) * len(DIVE_N2)
     cost = np.where(tstatus == 0, tdata["excess_cost"], np.inf).reshape(n_slots, n_pairs, masses.size, Ks.size)

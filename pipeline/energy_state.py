@@ -24,6 +24,7 @@ from eclimb.runtime.constants import EARTH_RADIUS, G_STANDARD
 from eclimb.runtime.eom import OBJECTIVES
 from eclimb.runtime.jit import jit
 from eclimb.runtime.scalar import airbreather_s, atmosphere_s, lowest_alpha_root_s, rocket_s
+from eclimb.runtime.schema import BRANCH_VARIABLES, CONSTRAINTS, flag_attrs
 from eclimb.runtime.vehicle import (
     Vehicle,
     VehicleModel,
@@ -54,21 +55,6 @@ __all__ = [
 #: Throttle vertices (π_a, π_r), in the order of their index.
 VERTICES = ((1.0, 0.0), (0.0, 1.0), (1.0, 1.0))
 
-#: Constraint codes, in order (the ``constraint`` variable's flag values). 0 means the
-#: optimum is interior; the others name the edge of the feasible set the optimum sits on.
-CONSTRAINTS = (
-    "none",
-    "q_min",
-    "q_max",
-    "duct",
-    "heating",
-    "alpha_limit",
-    "mach_max",
-    "altitude_max",
-    "ground",
-    "airbreather_mach_max",
-    "no_excess_power",
-)
 _CODE = {name: i for i, name in enumerate(CONSTRAINTS)}
 
 #: Default numerical settings (kept in the table's build configuration).
@@ -563,26 +549,6 @@ def _select(pb, E, m, K, p, vert, V, J, code, s) -> Maxima:
     return Maxima(out_V, out_J, out_vert, out_code)
 
 
-#: Variables of a branch, with their attributes (the table uses the same names).
-BRANCH_VARIABLES = {
-    "V": ("m s-1", "energy-state speed V*"),
-    "h": ("m", "energy-state altitude h*"),
-    "mach": ("1", "Mach number at the optimum"),
-    "alpha": ("rad", "angle of attack from the normal force balance (Eq. 7)"),
-    "pi_a": ("1", "air-breather throttle (1: admissible equivalence ratio, 0: duct closed)"),
-    "pi_r": ("1", "rocket throttle"),
-    "T_V": ("N", "thrust along the velocity"),
-    "D": ("N", "drag"),
-    "P": ("m s-1", "specific excess power dE/dt"),
-    "Phi": ("kg s-1", "cost rate: fuel flow weighted by 1 + K/rho (fuel objective), or 1 (time)"),
-    "P_over_Phi": ("m kg-1", "energy gained per unit cost, P/Phi (fuel objective) or P (time)"),
-    "q": ("Pa", "dynamic pressure"),
-    "fuel_flow": ("kg s-1", "fuel flow of both engines, beta_a + beta_r"),
-    "constraint": ("1", "edge of the feasible set the optimum sits on"),
-    "valid": ("1", "whether this maximum exists"),
-}
-
-
 def branch_values(pb: Problem, E, m, K, mx: Maxima, settings) -> dict[str, np.ndarray]:
     """Every branch variable at the maxima ``mx`` (shape (N, 2)), NaN where absent."""
     valid = mx.vertex >= 0
@@ -606,8 +572,7 @@ def branch_values(pb: Problem, E, m, K, mx: Maxima, settings) -> dict[str, np.nd
 def variable_attrs(name: str, units: str, long_name: str) -> dict:
     attrs = {"units": units, "long_name": long_name}
     if name == "constraint":
-        attrs["flag_values"] = np.arange(len(CONSTRAINTS), dtype=np.int8)
-        attrs["flag_meanings"] = " ".join(CONSTRAINTS)
+        attrs.update(flag_attrs(CONSTRAINTS))
         del attrs["units"]
     if name == "valid":
         del attrs["units"]

@@ -17,12 +17,10 @@ from typing import NamedTuple
 import numpy as np
 
 from ..runtime.constants import G_STANDARD
+from ..runtime.schema import JUMP_KINDS
 from .energy_state import Problem, _altitude, _eval_J, branch_values, maximise, speed_range
 
 __all__ = ["JUMP_KINDS", "Jumps", "find_jump_cells", "refine_jumps"]
-
-#: Jump kind codes: 1 dive (h1 > h2), 2 climb (h1 < h2).
-JUMP_KINDS = ("none", "dive", "climb")
 
 
 class Jumps(NamedTuple):

@@ -20,6 +20,7 @@ import numpy as np
 from eclimb.runtime.constants import G_STANDARD
 from eclimb.runtime.earth import energy_height
 from eclimb.runtime.eom import forces
+from eclimb.runtime.schema import TRANSITION_STATUS
 
 from .energy_state import Problem, _altitude, solve_alpha
 
@@ -301,10 +302,6 @@ def node_branch_state(pb: Problem, energy: np.ndarray, nodes: dict, mass: np.nda
 
     return state
 
-
-#: Transition status codes (the table's ``transition_status``).
-TRANSITION_STATUS = ("ok", "no_departure", "alpha_limit", "no_rejoin", "ground", "load_factor_limit",
-                     "jump_unresolved", "dynamic_pressure_limit", "steep_path")
 
 #: Default load-factor grids: a dive flies (n1, n2) from these; a climb the swapped pair.
 DIVE_N1 = (0.3, 0.5, 0.7)

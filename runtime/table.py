@@ -29,52 +29,12 @@ import xarray as xr
 
 from .eom import OBJECTIVES
 from .errors import TableError, show_value
+from .schema import (AXES, BRANCH_DIMS, EARTH_MODELS, JUMP_DIMS, JUMP_KINDS, LABELS, LAYOUT, REQUIRED_ATTRS,
+                     REQUIRED_VARIABLES, TABLE_FORMAT, TRANSITION_DIMS)
 from .vehicle_file import special_file_kind
 
 __all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "check_table", "lookup",
            "table_encoding", "recorded_vehicle_file"]
-
-#: Version of the table layout written by the pipeline and read here.
-TABLE_FORMAT = 1
-
-REQUIRED_VARIABLES = ("V", "h", "mach", "alpha", "pi_a", "pi_r", "T_V", "D", "P", "Phi", "P_over_Phi", "q",
-                      "constraint", "valid", "jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2", "jump_gamma1",
-                      "jump_gamma2", "jump_kind", "jump_count", "fuel_flow", "V_bar", "depart_E", "rejoin_E",
-                      "transition_status", "best_n1", "best_n2", "transition_n1", "transition_n2", "track_cost",
-                      "pair_cost")
-#: Variables that label a discrete choice: taken from the nearest node, never interpolated.
-LABELS = ("pi_a", "pi_r", "constraint", "valid")
-
-REQUIRED_ATTRS = ("vehicle", "vehicle_sha256", "objective", "earth_model", "omega_gamma", "build_config")
-
-#: The table's layout: the dimensions of each variable (those listed in
-#: :data:`REQUIRED_VARIABLES` must be present; the others are checked where present).
-BRANCH_DIMS = ("branch", "energy", "mass", "K")
-JUMP_DIMS = ("jump", "mass", "K")
-TRANSITION_DIMS = ("jump", "n1", "n2", "mass", "K")
-LAYOUT = {
-    **{name: BRANCH_DIMS for name in ("V", "h", "mach", "alpha", "pi_a", "pi_r", "T_V", "D", "P", "Phi",
-                                      "P_over_Phi", "q", "fuel_flow", "constraint", "valid")},
-    **{name: JUMP_DIMS for name in ("jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2", "jump_gamma1",
-                                    "jump_gamma2", "jump_P_over_Phi1", "jump_P_over_Phi2", "jump_kind",
-                                    "jump_constraint1", "jump_constraint2", "best_n1", "best_n2", "track_cost",
-                                    "pair_cost", "choice_E0", "choice_E1")},
-    **{name: TRANSITION_DIMS for name in ("transition_n1", "transition_n2", "V_bar", "gamma_bar", "h_bar",
-                                          "depart_E", "rejoin_E", "rejoin_dh", "rejoin_dgamma", "transition_time",
-                                          "transition_fuel", "transition_cost", "excess_time", "excess_fuel",
-                                          "excess_cost", "transition_q_peak", "transition_alpha_peak",
-                                          "transition_n_low", "transition_n_high", "transition_status")},
-    "jump_count": ("mass", "K"),
-}
-
-#: The axes (coordinates over their own dimension): finite and strictly increasing.
-AXES = ("energy", "mass", "K", "n1", "n2")
-
-#: Earth models a table is built on (its ``earth_model`` attribute).
-EARTH_MODELS = ("flat", "spherical")
-
-#: Jump kinds (``jump_kind``): 0 no jump in this slot, 1 dive, 2 climb.
-JUMP_KINDS = ("none", "dive", "climb")
 
 #: A vehicle's name: as a vehicle file's ``name`` (runtime/vehicle_file.py), never a path.
 _NAME_RULE = "a vehicle's name (letters, digits, '_' and '-'), not a file's path"
@@ -352,7 +312,7 @@ def _where(ds: xr.Dataset, dims, index) -> str:
 
 def _check_flags(p: str, ds: xr.Dataset) -> None:
     for name, allowed, meaning in (("valid", (0, 1), "0 or 1"),
-                                   ("jump_kind", (0, 1, 2), "0 (no jump), 1 (dive) or 2 (climb)")):
+                                   ("jump_kind", tuple(range(len(JUMP_KINDS))), "0 (no jump), 1 (dive) or 2 (climb)")):
         values = ds[name].values
         bad = np.argwhere(~np.isin(values, allowed))
         if bad.size:
@@ -542,7 +502,7 @@ def lookup(table: xr.Dataset, E, m, K=0.0,
     energy = table["energy"].values
     u_axis = -1.0 / table["mass"].values  # increasing with mass
     Ks = table["K"].values
-    arrays = {name: table[name].values for name in set(names) | {"valid", "constraint", "pi_a", "pi_r"}}
+    arrays = {name: table[name].values for name in set(names) | set(LABELS)}
     jE = table["jump_E"].values  # (jump, mass, K)
     u = -1.0 / m
     # Jump energies at the query's mass and K: linear between the columns that have them.

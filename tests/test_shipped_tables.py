@@ -11,7 +11,8 @@ import pytest
 
 import eclimb
 from eclimb.pipeline.build import build_table, default_build
-from eclimb.pipeline.energy_state import BRANCH_VARIABLES, DEFAULT_SETTINGS
+from eclimb.pipeline.energy_state import DEFAULT_SETTINGS
+from eclimb.runtime.schema import BRANCH_VARIABLES, CHOICE_VARIABLES, LABELS
 
 SHIPPED = ["f4", "ssto"]
 #: The slice rebuilt per vehicle: one (mass, K) column over the whole energy grid.
@@ -68,7 +69,7 @@ def test_a_rebuilt_slice_equals_the_shipped_table(name):
     # far outside that noise. Labels (vertex, constraint, validity) must match exactly.
     for var in BRANCH_VARIABLES:
         a, b = rebuilt[var].values, shipped[var].values
-        if var in ("pi_a", "pi_r", "constraint", "valid"):
+        if var in LABELS:
             np.testing.assert_array_equal(a, b, err_msg=var)
         else:
             np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-6, equal_nan=True, err_msg=var)
@@ -124,7 +125,7 @@ def test_jump_slots_are_one_physical_jump_each(name):
 def test_ssto_dive_transitions_are_reported_honestly():
     """The ssto's transonic dive at 190 t: what each (n1, n2) pair gives, and a status
     (with no numbers) for each pair that cannot fly it."""
-    from eclimb.pipeline.transitions import TRANSITION_STATUS
+    from eclimb.runtime.schema import TRANSITION_STATUS
 
     t = eclimb.open_table("ssto").sel(mass=190000.0, K=0.0)
     slot = int(np.nanargmin(np.where(t.jump_kind.values == 1, t.jump_E.values, np.nan)))
@@ -147,7 +148,7 @@ def test_the_ssto_climbs_say_why_they_are_not_flown():
     23-26 deg (Eq. 19 rests on small angles; METHOD §8 names this as the usual cause of no
     departure), the one that does fly overshoots q_max, and the 1373 km climb off the
     heating limit finds no departure. Each says so; none carries a number."""
-    from eclimb.pipeline.transitions import TRANSITION_STATUS
+    from eclimb.runtime.schema import TRANSITION_STATUS
 
     t = eclimb.open_table("ssto")
     climb = np.broadcast_to((t.jump_kind.values == 2)[:, None, None], t.transition_status.shape)
@@ -197,7 +198,7 @@ def test_the_auto_choice_is_what_the_runtime_flies_today(name):
 
     table = eclimb.open_table(name)
     again = transition_choice(table)
-    for var in ("track_cost", "pair_cost", "choice_E0", "choice_E1"):
+    for var in CHOICE_VARIABLES:
         np.testing.assert_allclose(again[var], table[var].values, rtol=1e-6, equal_nan=True, err_msg=var)
     flown = np.isfinite(table.best_n1.values)
     both = np.isfinite(table.track_cost.values) & np.isfinite(table.pair_cost.values)

@@ -176,7 +176,7 @@ def test_no_departure_below_the_grid(ssto_q1000_dive):
     """The fixture's grid starts at 9 km, and the n1 = 0.7 arcs would depart lower: below
     the first node the branch state is clamped to that node's, off the path, so those are
     no_departure (as on the shipped table's grid from 1 km), not transitions from nowhere."""
-    from eclimb.pipeline.transitions import TRANSITION_STATUS
+    from eclimb.runtime.schema import TRANSITION_STATUS
 
     v, t, shipped = ssto_q1000_dive
     st = t.transition_status.values[0]
@@ -193,7 +193,7 @@ def test_a_path_steeper_than_vertical_is_a_status():
     could fly vertically (sin γ = (dh/dE) P / V > 1). γ1 is NaN, not clipped to 90°, and
     the transition says why it was not flown."""
     from eclimb.pipeline.build import build_table
-    from eclimb.pipeline.transitions import TRANSITION_STATUS
+    from eclimb.runtime.schema import TRANSITION_STATUS
 
     t = build_table("ssto", objective="time", energy="6500:8500:9", mass="190000", K="0",
                     local_scheduler="synchronous", progress=False).isel(mass=0, K=0)
@@ -210,7 +210,7 @@ def test_a_climb_transition_flies_n1_above_one_then_n2_below():
     departs below Ē, crosses Ē climbing, and the push-over rejoins where γ falls through
     the upper branch's path angle."""
     from eclimb.pipeline.build import mass_transitions, table_column_inputs
-    from eclimb.pipeline.transitions import TRANSITION_STATUS
+    from eclimb.runtime.schema import TRANSITION_STATUS
 
     table = eclimb.open_table("ssto")
     v = eclimb.load_vehicle("ssto")
