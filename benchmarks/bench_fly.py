@@ -83,7 +83,8 @@ def main(argv=None) -> None:
     t0 = time.perf_counter()
     import eclimb
     from eclimb.runtime import scalar
-    from eclimb.runtime.flight import Guidance, fly, fly_batch
+    from eclimb.runtime.flight import fly, fly_batch
+    from eclimb.runtime.guide import Guidance
     t_import = time.perf_counter() - t0
     print(f"eclimb {eclimb.__version__}, numba {'on' if scalar.JIT_ENABLED else 'OFF (plain Python)'}, "
           f"{os.cpu_count()} CPUs; importing the flight runtime {t_import:.2f} s")

@@ -15,7 +15,7 @@ import xarray as xr
 from eclimb.runtime.earth import energy_height
 from eclimb.runtime.errors import show_value
 from eclimb.runtime.schema import TRANSITION_STATUS
-from eclimb.runtime.flight import checked_table_vehicle
+from eclimb.runtime.table_vehicle import checked_table_vehicle
 from eclimb.runtime.vehicle import Vehicle
 
 from .build import table_column_inputs
@@ -51,7 +51,7 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
         every pair whose ``transition_status`` is ``ok``.
     vehicle : Vehicle, str or path, optional
         The table's vehicle (default: the one it is flown with,
-        :func:`~eclimb.runtime.flight.table_vehicle`); its sha256 must be the table's.
+        :func:`~eclimb.runtime.table_vehicle.table_vehicle`); its sha256 must be the table's.
     max_steps : int, optional
         Steps of 1 s allowed per arc.
 

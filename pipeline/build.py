@@ -473,7 +473,7 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
         if isinstance(scheduler, str):  # our own connection; a Client passed in stays open
             client.close()
     bar.close()
-    # the file's absolute path: a flight finds the vehicle by it (runtime.flight.table_vehicle)
+    # the file's absolute path: a flight finds the vehicle by it (runtime.table_vehicle)
     source = str(Path(v.source).resolve()) if Path(v.source).is_file() else v.source
     config = {"vehicle": v.name, "vehicle_source": source, "objective": objective, "energy": e_text,
               "mass": m_text, "K": K_text, "quick": bool(quick), "earth": earth, "settings": s,
@@ -485,7 +485,7 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
 def _add_transition_choice(ds: xr.Dataset, vehicle: Vehicle) -> xr.Dataset:
     """Each jump flown through by the runtime both ways, with the vehicle being built: the
     lookup of transitions="auto"."""
-    from eclimb.runtime.flight import transition_choice
+    from .choice import transition_choice  # imports the flight runtime (numba): on this path only
 
     choice = transition_choice(ds, vehicle=vehicle)
     for name, (units, long_name) in CHOICE_VARIABLES.items():

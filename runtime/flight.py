@@ -3,35 +3,32 @@ transitions flown, the end reached (METHOD.md §7–8; issue: the runtime).
 
 :func:`fly` flies one mission and returns its trajectory as an ``xarray.Dataset``;
 :func:`fly_batch` flies many. The numerical work is in :mod:`eclimb.runtime.guidance`
-(compiled with numba where it is installed); this module checks the inputs, resolves the
-table at the mission's K, orchestrates the flight's segments (the climb, the terminal
-manoeuvre) and writes the result.
+(compiled with numba where it is installed), the table at the mission's K in
+:mod:`eclimb.runtime.guide`; this module checks the inputs, orchestrates the flight's
+segments (the climb, the terminal manoeuvre) and writes the result.
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import warnings
-from collections import OrderedDict
-from pathlib import Path
 from typing import Iterable, NamedTuple
 
 import numpy as np
 import xarray as xr
 
-from .atmosphere import Atmosphere
-from .constants import EARTH_RADIUS, G_STANDARD
+from .constants import EARTH_RADIUS
 from .eom import OBJECTIVES
-from .guidance import GUIDE_VARIABLES, PHASES, STOP_REASONS, Guide, Params, energy_state_prediction, fly_segment
-from .mission import Mission, MissionError, default_mission, load_mission
-from .table import TableError, check_table, open_table, recorded_vehicle_file
-from .vehicle import Vehicle, load_vehicle, shipped_vehicles
-from .vehicle_file import VehicleFileError, show_value
+from .errors import MissionError, TableError, show_value
+from .guidance import PHASES, STOP_REASONS, Guide, Params, energy_state_prediction, fly_segment
+from .guide import Guidance, _guidance, _pair_index
+from .mission import Mission, default_mission, load_mission
+from .schema import flag_attrs
+from .table_vehicle import check_vehicle_sha256
+from .vehicle import Vehicle
 
-__all__ = ["fly", "fly_batch", "Guidance", "FlightSettings", "TRAJECTORY_VARIABLES", "transition_choice",
-           "table_vehicle", "checked_table_vehicle"]
+__all__ = ["fly", "fly_batch", "FlightSettings", "TRAJECTORY_VARIABLES"]
 
 #: Trajectory variables: units and long name.
 TRAJECTORY_VARIABLES = {
@@ -102,396 +99,6 @@ class FlightSettings(dict):
 
 
 # --------------------------------------------------------------------------------------
-# The table at one K
-
-
-def _file_sha256(table: xr.Dataset) -> str:
-    src = table.encoding.get("source")
-    if src and os.path.isfile(src):
-        h = hashlib.sha256()
-        with open(src, "rb") as f:
-            for chunk in iter(lambda: f.read(1 << 20), b""):
-                h.update(chunk)
-        return h.hexdigest()
-    return ""
-
-
-def table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None = None) -> Vehicle:
-    """The vehicle a table is flown with.
-
-    Parameters
-    ----------
-    table : xarray.Dataset
-        An energy-state table (:func:`~eclimb.open_table`).
-    vehicle : Vehicle, str or path, optional
-        The vehicle to use as given: a :class:`~eclimb.Vehicle`, a vehicle file or a
-        shipped vehicle's name. Whether it is the table's (the table's
-        ``vehicle_sha256``) is checked by the callers (:class:`Guidance`, a flight), not
-        here.
-
-    Returns
-    -------
-    Vehicle
-        ``vehicle`` if given; else the file the table was built from
-        (``build_config["vehicle_source"]``) where it is an absolute path to a regular
-        ``.toml`` file (:func:`~eclimb.runtime.table.recorded_vehicle_file`: a table
-        names its vehicle, it never chooses a file to read) that loads and is the
-        table's vehicle (its name and sha256); else the shipped vehicle of the table's
-        name, loaded from eclimb's own folder (never a file of that name in the working
-        directory; a different version of it is refused when flown).
-
-    Raises
-    ------
-    TableError
-        Without ``vehicle``: neither the recorded file nor a shipped vehicle of the
-        table's name is the table's vehicle; the message names both and says to pass
-        ``vehicle=``.
-    VehicleFileError
-        A ``vehicle`` file or name that does not load.
-    TypeError
-        A ``vehicle`` of another kind.
-    """
-    if vehicle is not None:
-        if isinstance(vehicle, Vehicle):
-            return vehicle
-        if isinstance(vehicle, (str, os.PathLike)):
-            return load_vehicle(vehicle)
-        raise TypeError(f"vehicle={show_value(vehicle)}: expected a Vehicle, a vehicle file's path or a shipped "
-                        f"vehicle's name (got {type(vehicle).__name__})")
-    name, sha = table.attrs["vehicle"], table.attrs["vehicle_sha256"]
-    path, why = recorded_vehicle_file(table)
-    if path is not None:
-        source = str(path)
-        try:
-            recorded = load_vehicle(path)
-        except VehicleFileError as exc:
-            why = f"the file it was built from no longer loads ({exc})"
-        else:
-            if recorded.name == name and recorded.sha256 == sha:
-                return recorded
-            if recorded.sha256 == sha:  # a table whose vehicle attribute was changed
-                why = f"the file it was built from, {source}, is vehicle {recorded.name!r}"
-            else:
-                why = (f"the file it was built from, {source}, is now vehicle {recorded.name!r} with sha256 "
-                       f"{recorded.sha256[:16]}..., not the table's {sha[:16]}...")
-    if isinstance(name, str) and name in shipped_vehicles():
-        from importlib import resources
-
-        return load_vehicle(Path(str(resources.files("eclimb.runtime.vehicles").joinpath(f"{name}.toml"))))
-    raise TableError(f"{table.attrs.get('path', '<table>')}: vehicle={name!r} is not a shipped vehicle, and {why}: "
-                     f"pass its vehicle file (sha256 {sha[:16]}...) as vehicle= (eclimb fly/close: --vehicle)")
-
-
-def checked_table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None = None) -> Vehicle:
-    """:func:`table_vehicle` of a table that passes :func:`~eclimb.runtime.table.check_table`
-    (once per Dataset), refused (:class:`TableError`) unless its sha256 is the table's."""
-    check_table(table)
-    v = table_vehicle(table, vehicle)
-    _check_sha256(table, v)
-    return v
-
-
-def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
-    for name, value in (("n1", n1), ("n2", n2)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float, np.integer,
-                                                                                      np.floating))):
-            raise TypeError(f"{name}={show_value(value)}: expected a load factor (a number) or None "
-                            f"(got {type(value).__name__})")
-    if n1 is None and n2 is None:
-        return None
-    if n1 is None or n2 is None:
-        raise ValueError(f"n1={n1!r}, n2={n2!r}: give both load factors of the transition, or neither")
-    out = []
-    for name, value in (("n1", n1), ("n2", n2)):
-        grid = table[name].values
-        hit = np.flatnonzero(np.isclose(grid, float(value), rtol=0, atol=1e-9))
-        if hit.size == 0:
-            raise ValueError(f"{name}={value!r} is not a tabulated load factor; the table has "
-                             f"{', '.join(f'{x:g}' for x in grid)} (dives; a climb flies the swapped pair)")
-        out.append(int(hit[0]))
-    return out[0], out[1]
-
-
-def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mode: str) -> Guide:
-    """The table at the fuel-volume weight K, as the kernels read it.
-
-    Between two K nodes each node's value is interpolated linearly in K on the maximum
-    that lies on the same stretch of path (counted by the jumps below it, with the jump
-    energies themselves interpolated in K); throttles come from the nearer K node. Each
-    jump's transition (the table's best pair, or ``pair`` as grid indices) comes from the
-    nearer K node: with ``mode`` "table" wherever that pair flies, with "auto" only where
-    the table's comparison (``pair_cost`` < ``track_cost``) says it beats tracking
-    through, with "track" nowhere.
-    """
-    Ks = table["K"].values
-    energy = table["energy"].values
-    masses = table["mass"].values
-    if Ks.size == 1:
-        ka, kb, wk = 0, 0, 0.0
-    else:
-        ka = int(np.clip(np.searchsorted(Ks, K, side="right") - 1, 0, Ks.size - 2))
-        kb = ka + 1
-        wk = float(np.clip((K - Ks[ka]) / (Ks[kb] - Ks[ka]), 0.0, 1.0))
-    jE = table["jump_E"].values  # (slot, mass, K)
-    a, b = jE[:, :, ka], jE[:, :, kb]
-    Ebar = np.where(np.isfinite(a) & np.isfinite(b), a + (b - a) * wk,
-                    np.where(np.isfinite(a) & (wk < 0.5), a, np.where(np.isfinite(b) & (wk >= 0.5), b, np.nan)))
-    below_target = np.sum(np.isfinite(Ebar)[:, None, :] & (Ebar[:, None, :] <= energy[None, :, None]), axis=0)
-    names = GUIDE_VARIABLES
-    raw = {n: table[n].values.astype(np.float64) for n in names}  # (branch, energy, mass, K)
-    values = np.full((len(names), 2, energy.size, masses.size), np.nan)
-    acc = np.zeros((len(names), 2, energy.size, masses.size))
-    wsum = np.zeros((2, energy.size, masses.size))
-    near = kb if wk >= 0.5 else ka
-    for k, w in ((ka, 1.0 - wk), (kb, wk)):
-        if w == 0.0 and k != near:
-            continue
-        e = jE[:, :, k]
-        below = np.sum(np.isfinite(e)[:, None, :] & (e[:, None, :] <= energy[None, :, None]), axis=0)
-        d = np.abs(below_target - below)  # (energy, mass)
-        for out_b in (0, 1):
-            src = np.where(d == 0, out_b, 1 - out_b)  # which stored maximum of node k is ours
-            usable = (d <= 1) & (np.take_along_axis(raw["valid"][:, :, :, k], src[None], 0)[0] > 0)
-            for v, name in enumerate(names):
-                x = np.take_along_axis(raw[name][:, :, :, k], src[None], 0)[0]
-                if name in ("pi_a", "pi_r"):
-                    if k == near:
-                        values[v, out_b] = np.where(usable, x, np.nan)
-                    continue
-                acc[v, out_b] += np.where(usable, w * x, 0.0)
-            wsum[out_b] += np.where(usable, w, 0.0)
-    ok = wsum > 0.0
-    for v, name in enumerate(names):
-        if name not in ("pi_a", "pi_r"):
-            values[v] = np.where(ok, acc[v] / np.where(ok, wsum, 1.0), np.nan)
-    values[names.index("valid")] = np.where(ok & np.isfinite(values[names.index("pi_a")]), 1.0, 0.0)
-    values = np.nan_to_num(values, nan=0.0)
-    # the transition of each jump, from the nearer K node
-    n_slot = jE.shape[0]
-    pairs = np.zeros((n_slot, masses.size, 6))
-    if n_slot and mode != "track":
-        st = table["transition_status"].values[:, :, :, :, near]  # (slot, n1, n2, mass)
-        tn1 = table["transition_n1"].values[:, :, :, :, near]
-        tn2 = table["transition_n2"].values[:, :, :, :, near]
-        for s in range(n_slot):
-            for j in range(masses.size):
-                if pair is None:
-                    b1 = table["best_n1"].values[s, j, near]
-                    b2 = table["best_n2"].values[s, j, near]
-                    hit = np.argwhere((tn1[s, :, :, j] == b1) & (tn2[s, :, :, j] == b2))
-                    if not np.isfinite(b1) or hit.size == 0:
-                        continue
-                    a, b = hit[0]
-                else:
-                    a, b = pair
-                if st[s, a, b, j] != 0:
-                    continue
-                if mode == "auto" and not (table["pair_cost"].values[s, j, near]
-                                           < table["track_cost"].values[s, j, near]):
-                    continue  # tracking straight through it was cheaper (or the comparison failed)
-                sel = dict(jump=s, n1=a, n2=b, mass=j, K=near)
-                pairs[s, j] = (1.0, float(table["transition_n1"][sel]), float(table["transition_n2"][sel]),
-                               float(table["depart_E"][sel]), float(table["V_bar"][sel]),
-                               float(table["rejoin_E"][sel]))
-    kind = table["jump_kind"].values[:, :, near].astype(np.int64)
-    guide = Guide(energy.astype(np.float64), (1.0 / masses)[::-1].copy(), values[:, :, :, ::-1].copy(),
-                  Ebar[:, ::-1].copy(), kind[:, ::-1].copy(), pairs[:, ::-1].copy())
-    return guide
-
-
-#: Axes a flight moves along: each needs two nodes at least (a one-node K axis flies its K).
-_FLOWN_AXES = {"energy": "a flight changes its energy", "mass": "a flight burns fuel"}
-
-
-class Guidance:
-    """A table ready to fly: opened once, with its vehicle, the atmosphere and the table
-    resolved at each K asked for (kept for the next flight at that K).
-
-    Parameters
-    ----------
-    table : str, path or xarray.Dataset
-        A table file, a shipped vehicle's name, or what :func:`~eclimb.open_table` returned.
-    vehicle : Vehicle, str or path, optional
-        The vehicle to fly (a :class:`~eclimb.Vehicle`, a vehicle file or a shipped
-        vehicle's name), used as given and refused here if it is not the table's
-        (``vehicle_sha256``). By default the table's own (:func:`table_vehicle`: the file
-        it was built from while unchanged, else the shipped vehicle of its name), found
-        at the first flight, which refuses it if it is not the table's.
-
-    Raises
-    ------
-    TableError
-        If the table's energy or mass axis has one node (a flight moves along both), or
-        ``vehicle`` is not the table's (``vehicle_sha256``).
-    VehicleFileError
-        If ``vehicle`` does not load.
-    """
-
-    def __init__(self, table, vehicle: Vehicle | str | os.PathLike | None = None):
-        # checked once (open_table, or check_table: remembered per Dataset), not per flight
-        self.table = check_table(table) if isinstance(table, xr.Dataset) else open_table(_table_argument(table))
-        for axis, why in _FLOWN_AXES.items():
-            n = self.table.sizes[axis]
-            if n < 2:
-                raise TableError(f"{self.table.attrs.get('path', '<table>')}: axis {axis!r} has {n} node "
-                                 f"({self.table[axis].values[0]:g}); expected at least 2 to fly ({why})")
-        self.atmosphere = Atmosphere.us76()
-        self.table_sha256 = _file_sha256(self.table)
-        self._vehicle = None
-        if vehicle is not None:  # given: refused now if it is not the table's, before any mission
-            self._vehicle = checked_table_vehicle(self.table, vehicle)
-        self._guides: "OrderedDict[tuple, Guide]" = OrderedDict()
-
-    def vehicle(self, name: str | None = None) -> Vehicle:
-        """The vehicle this table is flown with (the one given, else :func:`table_vehicle`,
-        found once and kept).
-
-        Parameters
-        ----------
-        name : str, optional
-            The vehicle's name as a mission gives it: must be the table's.
-
-        Returns
-        -------
-        Vehicle
-
-        Raises
-        ------
-        MissionError
-            A ``name`` that is not the table's vehicle.
-        TableError
-            No vehicle given and none found (:func:`table_vehicle`).
-        """
-        table_name = self.table.attrs["vehicle"]
-        if name is not None and name != table_name:
-            raise MissionError(f"vehicle={name!r}: the table is for vehicle {table_name!r}")
-        if self._vehicle is None:
-            self._vehicle = table_vehicle(self.table)
-        return self._vehicle
-
-    #: Resolved tables kept (the most recently used; one per K, pair and mode).
-    GUIDES_KEPT = 32
-
-    def guide(self, K: float, pair, mode: str) -> Guide:
-        key = (float(K), pair, mode)
-        if key in self._guides:
-            self._guides.move_to_end(key)
-        else:
-            self._guides[key] = resolve_guide(self.table, K, pair, mode)
-            while len(self._guides) > self.GUIDES_KEPT:
-                self._guides.popitem(last=False)
-        return self._guides[key]
-
-    def fly(self, mission=None, n1: float | None = None, n2: float | None = None, *, transitions: str = "auto",
-            settings: dict | None = None) -> xr.Dataset:
-        """:func:`fly` with this table and its vehicle."""
-        return fly(self, mission, n1, n2, transitions=transitions, settings=settings)
-
-
-def _table_argument(table):
-    """``table`` if it is something :func:`~eclimb.open_table` takes (a path or a name),
-    else a one-line TypeError."""
-    if isinstance(table, (str, os.PathLike)):
-        return table
-    raise TypeError(f"table={show_value(table)}: expected a table file's path, a shipped vehicle's name, an "
-                    f"opened table (xarray.Dataset) or a Guidance (got {type(table).__name__})")
-
-
-def _guidance(table, vehicle) -> Guidance:
-    """The Guidance of :func:`fly` and :func:`fly_batch`'s ``table`` and ``vehicle``."""
-    if not isinstance(table, Guidance):
-        return Guidance(table, vehicle)
-    if vehicle is not None:
-        raise ValueError(f"vehicle={show_value(vehicle)}: the table is a Guidance, which has its vehicle already; "
-                         "pass vehicle= to Guidance(table, vehicle=...) instead")
-    return table
-
-
-def transition_choice(table: xr.Dataset, dt: float = 1.0, *,
-                      vehicle: Vehicle | str | os.PathLike | None = None) -> dict:
-    """For each jump of a table, the cost of flying through it with this module's law:
-    tracking h* straight through, against flying the best pair (the lookup behind
-    ``transitions="auto"``). The table build calls this and stores the result.
-
-    Both flights start on the path (h*, V*, γ*) at the same energy before the best
-    pair's departure and stop at the same energy after its rejoin, with room for the
-    tracking law to close the rejoin's altitude offset: ``E0 = E_d − 0.1 (Ē − E_d)``,
-    ``E1 = Ē + 3 (Ē − E0)``, within the neighbouring jumps and the energy axis.
-
-    Parameters
-    ----------
-    table : xarray.Dataset
-        A table with its transitions (every variable but these two).
-    dt : float
-        Step of both flights. [s]
-    vehicle : Vehicle, str or path, optional
-        The table's vehicle; by default :func:`table_vehicle` (during a build: the file
-        being built).
-
-    Returns
-    -------
-    dict
-        ``track_cost``, ``pair_cost`` [kg, or s for the time objective], ``choice_E0``,
-        ``choice_E1`` [m]: arrays (jump, mass, K), NaN where the jump has no flown pair
-        or a flight did not reach E1.
-
-    Raises
-    ------
-    TableError
-        If the vehicle is not the table's (``vehicle_sha256``), or none is found.
-    """
-    from .guidance import guide_at
-
-    v = table_vehicle(table, vehicle)  # not checked_table_vehicle: the table is being built, not complete yet
-    _check_sha256(table, v)
-    atm = Atmosphere.us76()
-    flat = table.attrs["earth_model"] == "flat"
-    shape = table["jump_E"].shape
-    out = {name: np.full(shape, np.nan) for name in ("track_cost", "pair_cost", "choice_E0", "choice_E1")}
-    energy, masses, Ks = table["energy"].values, table["mass"].values, table["K"].values
-    gd = np.zeros(9)
-    for k, K in enumerate(Ks):
-        guide = resolve_guide(table, float(K), None, "table")
-        p = Params(omega_gamma=float(table.attrs["omega_gamma"]), radius=EARTH_RADIUS, flat_earth=flat, K=float(K),
-                   objective=OBJECTIVES[table.attrs["objective"]], dt=dt, omega=FlightSettings.DEFAULTS["omega"],
-                   zeta=FlightSettings.DEFAULTS["zeta"],
-                   max_correction=math.radians(FlightSettings.DEFAULTS["max_correction_deg"]), min_altitude=-1e300,
-                   max_mach=1e300, mass_min=float(v.mass_range[0]), t_max=FlightSettings.DEFAULTS["t_max"],
-                   fly_transitions=True)
-        for j, m in enumerate(masses):
-            col = table["jump_E"].values[:, j, k]
-            order = np.argsort(np.where(np.isfinite(col), col, np.inf))
-            for rank, s in enumerate(order):
-                Ebar = col[s]
-                b1, b2 = table["best_n1"].values[s, j, k], table["best_n2"].values[s, j, k]
-                if not (np.isfinite(Ebar) and np.isfinite(b1)):
-                    continue
-                hit = np.argwhere((table["transition_n1"].values[s, :, :, j, k] == b1)
-                                  & (table["transition_n2"].values[s, :, :, j, k] == b2))[0]
-                E_d = float(table["depart_E"].values[s, hit[0], hit[1], j, k])
-                lower = col[order[rank - 1]] if rank > 0 else energy[0]
-                upper = col[order[rank + 1]] if rank + 1 < col.size and np.isfinite(col[order[rank + 1]]) \
-                    else energy[-1]
-                E0 = max(E_d - 0.1 * (Ebar - E_d), 0.5 * (lower + E_d) if rank > 0 else energy[0])
-                E1 = min(Ebar + 3.0 * (Ebar - E0), 0.5 * (Ebar + upper) if upper < energy[-1] else energy[-1])
-                if not guide_at(guide, E0, float(m), 0, gd):
-                    continue
-                h = gd[0]
-                pot = h if flat else h * EARTH_RADIUS / (EARTH_RADIUS + h)
-                V = math.sqrt(max(2.0 * G_STANDARD * (E0 - pot), 1.0))
-                gamma = math.asin(min(max(gd[1] * gd[2] / V, -1.0), 1.0))
-                y0 = np.array([h, V, gamma, float(m), 0.0, 0.0, 0.0])
-                costs = []
-                for fly_pair in (False, True):
-                    q = p._replace(fly_transitions=fly_pair)
-                    rec, n, reason, _ = _climb(guide, v.model, atm, q, y0, E1, np.zeros(4))
-                    costs.append(rec[n - 1, 7] if STOP_REASONS[reason] == "end" else np.nan)
-                out["track_cost"][s, j, k], out["pair_cost"][s, j, k] = costs
-                out["choice_E0"][s, j, k], out["choice_E1"][s, j, k] = E0, E1
-    return out
-
-
-# --------------------------------------------------------------------------------------
 # Checks
 
 
@@ -514,20 +121,11 @@ def _check_vehicle_name(table: xr.Dataset, mission: Mission) -> None:
         raise MissionError(f"{mission.source}: vehicle={mission.vehicle!r}: the table is for vehicle {name!r}")
 
 
-def _check_sha256(table: xr.Dataset, vehicle: Vehicle) -> None:
-    """The vehicle is the one the table was built for (its content's sha256)."""
-    sha = table.attrs["vehicle_sha256"]
-    if vehicle.sha256 != sha:
-        raise TableError(f"{table.attrs.get('path', '<table>')}: vehicle_sha256={sha[:16]}...: expected "
-                         f"{vehicle.sha256[:16]}..., the sha256 of vehicle {vehicle.name!r} ({vehicle.source}); "
-                         "the table was built for another vehicle, or another version of it: rebuild the table")
-
-
 def _check(table: xr.Dataset, mission: Mission, vehicle: Vehicle) -> None:
     """The mission and its vehicle against the table (the vehicle's name was checked
     before the vehicle was loaded: :func:`_check_vehicle_name`)."""
     src = mission.source
-    _check_sha256(table, vehicle)
+    check_vehicle_sha256(table, vehicle)
     flat_table = table.attrs["earth_model"] == "flat"
     if mission.flat_earth != flat_table:
         raise MissionError(f"{src}: flat_earth={mission.flat_earth!r}: the table was built on a "
@@ -877,8 +475,7 @@ def _columns(job: _Job, rec: np.ndarray) -> dict:
     return data
 
 
-_PHASE_ATTRS = {"long_name": "guidance phase", "flag_values": np.arange(len(PHASES), dtype=np.int8),
-                "flag_meanings": " ".join(PHASES)}
+_PHASE_ATTRS = {"long_name": "guidance phase", **flag_attrs(PHASES)}
 
 
 def _dataset(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es: tuple) -> xr.Dataset:

@@ -299,7 +299,8 @@ def close_vehicle(table, payload_mass_kg: float, payload_volume_m3: float, K, si
     MissionError, TableError
         As :func:`~eclimb.runtime.flight.fly` for the mission and the table.
     """
-    from .flight import Guidance, _as_mission, _prepare, fly_batch
+    from .flight import _as_mission, _prepare, fly_batch
+    from .guide import Guidance
 
     gd = table if isinstance(table, Guidance) else Guidance(table)
     name = gd.table.attrs["vehicle"]

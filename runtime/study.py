@@ -29,7 +29,8 @@ from typing import NamedTuple
 import numpy as np
 import xarray as xr
 
-from .flight import _BATCH_NUMBERS, Guidance, _as_mission, _guidance, _prepare, _record, fly_batch
+from .flight import _BATCH_NUMBERS, _as_mission, _prepare, _record, fly_batch
+from .guide import Guidance, _guidance
 from .errors import MissionError, TableError, show_value
 from .mission import End, Mission
 

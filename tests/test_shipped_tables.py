@@ -194,7 +194,7 @@ def test_the_auto_choice_is_what_the_runtime_flies_today(name):
     """track_cost / pair_cost (the lookup behind transitions="auto") are today's runtime
     law flown through each jump both ways; where a pair flies, flying it beat tracking
     through on both vehicles almost everywhere (METHOD §8: by several seconds on the F-4)."""
-    from eclimb.runtime.flight import transition_choice
+    from eclimb.pipeline.choice import transition_choice
 
     table = eclimb.open_table(name)
     again = transition_choice(table)

@@ -36,7 +36,7 @@ _LAZY = {
     "fly": "eclimb.runtime.flight",
     "fly_batch": "eclimb.runtime.flight",
     "fly_study": "eclimb.runtime.study",
-    "Guidance": "eclimb.runtime.flight",
+    "Guidance": "eclimb.runtime.guide",
     # imports dymos and openmdao inside the call only (the dymos extra)
     "set_dymos_guess": "eclimb.runtime.dymos_bridge",
 }

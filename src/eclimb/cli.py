@@ -333,7 +333,8 @@ def _fly_study(args: argparse.Namespace, guidance, grids: dict, out, plot) -> in
 def cmd_fly(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from eclimb.runtime.flight import Guidance, fly
+    from eclimb.runtime.flight import fly
+    from eclimb.runtime.guide import Guidance
 
     out = Path(args.out) if args.out else None
     plot = Path(args.plot) if args.plot else None
@@ -383,7 +384,7 @@ def cmd_close(args: argparse.Namespace) -> int:
     import numpy as np
 
     from eclimb.pipeline.grids import parse_grid
-    from eclimb.runtime.flight import Guidance
+    from eclimb.runtime.guide import Guidance
     from eclimb.runtime.sizing import close_vehicle, load_sizing
 
     out = Path(args.out) if args.out else None

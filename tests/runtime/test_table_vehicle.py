@@ -1,4 +1,4 @@
-"""The vehicle a table is flown with (runtime/flight.py: ``table_vehicle``, ``Guidance``),
+"""The vehicle a table is flown with (runtime/table_vehicle.py: ``table_vehicle``; ``Guidance``),
 and the axes a table needs to be flown.
 
 A table records the vehicle file it was built from (``build_config["vehicle_source"]``)
@@ -24,7 +24,8 @@ import xarray as xr
 
 import eclimb
 from eclimb import cli
-from eclimb.runtime.flight import Guidance, table_vehicle
+from eclimb.runtime.guide import Guidance
+from eclimb.runtime.table_vehicle import table_vehicle
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -341,12 +342,12 @@ def test_a_relative_vehicle_path_is_recorded_absolute(tmp_path, monkeypatch):
 
 @pytest.fixture
 def loads(monkeypatch):
-    """The arguments of every load_vehicle call of runtime/flight.py."""
-    import eclimb.runtime.flight as flight
+    """The arguments of every load_vehicle call of runtime/table_vehicle.py."""
+    import eclimb.runtime.table_vehicle as table_vehicle_module
 
     calls = []
-    real = flight.load_vehicle
-    monkeypatch.setattr(flight, "load_vehicle", lambda arg: calls.append(str(arg)) or real(arg))
+    real = table_vehicle_module.load_vehicle
+    monkeypatch.setattr(table_vehicle_module, "load_vehicle", lambda arg: calls.append(str(arg)) or real(arg))
     return calls
 
 

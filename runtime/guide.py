@@ -1,0 +1,248 @@
+"""A table turned into the guidance the kernels fly: resolved at one fuel-volume weight K
+(:func:`resolve_guide`), and :class:`Guidance`, a table ready to fly that keeps what it
+resolved for the next flight.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections import OrderedDict
+
+import numpy as np
+import xarray as xr
+
+from .atmosphere import Atmosphere
+from .errors import MissionError, TableError, show_value
+from .guidance import GUIDE_VARIABLES, Guide
+from .schema import FLOWN_AXES
+from .table import check_table, open_table
+from .table_vehicle import checked_table_vehicle, table_vehicle
+from .vehicle import Vehicle
+
+__all__ = ["Guidance", "resolve_guide"]
+
+
+def _file_sha256(table: xr.Dataset) -> str:
+    src = table.encoding.get("source")
+    if src and os.path.isfile(src):
+        h = hashlib.sha256()
+        with open(src, "rb") as f:
+            for chunk in iter(lambda: f.read(1 << 20), b""):
+                h.update(chunk)
+        return h.hexdigest()
+    return ""
+
+
+def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
+    for name, value in (("n1", n1), ("n2", n2)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float, np.integer,
+                                                                                      np.floating))):
+            raise TypeError(f"{name}={show_value(value)}: expected a load factor (a number) or None "
+                            f"(got {type(value).__name__})")
+    if n1 is None and n2 is None:
+        return None
+    if n1 is None or n2 is None:
+        raise ValueError(f"n1={n1!r}, n2={n2!r}: give both load factors of the transition, or neither")
+    out = []
+    for name, value in (("n1", n1), ("n2", n2)):
+        grid = table[name].values
+        hit = np.flatnonzero(np.isclose(grid, float(value), rtol=0, atol=1e-9))
+        if hit.size == 0:
+            raise ValueError(f"{name}={value!r} is not a tabulated load factor; the table has "
+                             f"{', '.join(f'{x:g}' for x in grid)} (dives; a climb flies the swapped pair)")
+        out.append(int(hit[0]))
+    return out[0], out[1]
+
+
+def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mode: str) -> Guide:
+    """The table at the fuel-volume weight K, as the kernels read it.
+
+    Between two K nodes each node's value is interpolated linearly in K on the maximum
+    that lies on the same stretch of path (counted by the jumps below it, with the jump
+    energies themselves interpolated in K); throttles come from the nearer K node. Each
+    jump's transition (the table's best pair, or ``pair`` as grid indices) comes from the
+    nearer K node: with ``mode`` "table" wherever that pair flies, with "auto" only where
+    the table's comparison (``pair_cost`` < ``track_cost``) says it beats tracking
+    through, with "track" nowhere.
+    """
+    Ks = table["K"].values
+    energy = table["energy"].values
+    masses = table["mass"].values
+    if Ks.size == 1:
+        ka, kb, wk = 0, 0, 0.0
+    else:
+        ka = int(np.clip(np.searchsorted(Ks, K, side="right") - 1, 0, Ks.size - 2))
+        kb = ka + 1
+        wk = float(np.clip((K - Ks[ka]) / (Ks[kb] - Ks[ka]), 0.0, 1.0))
+    jE = table["jump_E"].values  # (slot, mass, K)
+    a, b = jE[:, :, ka], jE[:, :, kb]
+    Ebar = np.where(np.isfinite(a) & np.isfinite(b), a + (b - a) * wk,
+                    np.where(np.isfinite(a) & (wk < 0.5), a, np.where(np.isfinite(b) & (wk >= 0.5), b, np.nan)))
+    below_target = np.sum(np.isfinite(Ebar)[:, None, :] & (Ebar[:, None, :] <= energy[None, :, None]), axis=0)
+    names = GUIDE_VARIABLES
+    raw = {n: table[n].values.astype(np.float64) for n in names}  # (branch, energy, mass, K)
+    values = np.full((len(names), 2, energy.size, masses.size), np.nan)
+    acc = np.zeros((len(names), 2, energy.size, masses.size))
+    wsum = np.zeros((2, energy.size, masses.size))
+    near = kb if wk >= 0.5 else ka
+    for k, w in ((ka, 1.0 - wk), (kb, wk)):
+        if w == 0.0 and k != near:
+            continue
+        e = jE[:, :, k]
+        below = np.sum(np.isfinite(e)[:, None, :] & (e[:, None, :] <= energy[None, :, None]), axis=0)
+        d = np.abs(below_target - below)  # (energy, mass)
+        for out_b in (0, 1):
+            src = np.where(d == 0, out_b, 1 - out_b)  # which stored maximum of node k is ours
+            usable = (d <= 1) & (np.take_along_axis(raw["valid"][:, :, :, k], src[None], 0)[0] > 0)
+            for v, name in enumerate(names):
+                x = np.take_along_axis(raw[name][:, :, :, k], src[None], 0)[0]
+                if name in ("pi_a", "pi_r"):
+                    if k == near:
+                        values[v, out_b] = np.where(usable, x, np.nan)
+                    continue
+                acc[v, out_b] += np.where(usable, w * x, 0.0)
+            wsum[out_b] += np.where(usable, w, 0.0)
+    ok = wsum > 0.0
+    for v, name in enumerate(names):
+        if name not in ("pi_a", "pi_r"):
+            values[v] = np.where(ok, acc[v] / np.where(ok, wsum, 1.0), np.nan)
+    values[names.index("valid")] = np.where(ok & np.isfinite(values[names.index("pi_a")]), 1.0, 0.0)
+    values = np.nan_to_num(values, nan=0.0)
+    # the transition of each jump, from the nearer K node
+    n_slot = jE.shape[0]
+    pairs = np.zeros((n_slot, masses.size, 6))
+    if n_slot and mode != "track":
+        st = table["transition_status"].values[:, :, :, :, near]  # (slot, n1, n2, mass)
+        tn1 = table["transition_n1"].values[:, :, :, :, near]
+        tn2 = table["transition_n2"].values[:, :, :, :, near]
+        for s in range(n_slot):
+            for j in range(masses.size):
+                if pair is None:
+                    b1 = table["best_n1"].values[s, j, near]
+                    b2 = table["best_n2"].values[s, j, near]
+                    hit = np.argwhere((tn1[s, :, :, j] == b1) & (tn2[s, :, :, j] == b2))
+                    if not np.isfinite(b1) or hit.size == 0:
+                        continue
+                    a, b = hit[0]
+                else:
+                    a, b = pair
+                if st[s, a, b, j] != 0:
+                    continue
+                if mode == "auto" and not (table["pair_cost"].values[s, j, near]
+                                           < table["track_cost"].values[s, j, near]):
+                    continue  # tracking straight through it was cheaper (or the comparison failed)
+                sel = dict(jump=s, n1=a, n2=b, mass=j, K=near)
+                pairs[s, j] = (1.0, float(table["transition_n1"][sel]), float(table["transition_n2"][sel]),
+                               float(table["depart_E"][sel]), float(table["V_bar"][sel]),
+                               float(table["rejoin_E"][sel]))
+    kind = table["jump_kind"].values[:, :, near].astype(np.int64)
+    guide = Guide(energy.astype(np.float64), (1.0 / masses)[::-1].copy(), values[:, :, :, ::-1].copy(),
+                  Ebar[:, ::-1].copy(), kind[:, ::-1].copy(), pairs[:, ::-1].copy())
+    return guide
+
+
+class Guidance:
+    """A table ready to fly: opened once, with its vehicle, the atmosphere and the table
+    resolved at each K asked for (kept for the next flight at that K).
+
+    Parameters
+    ----------
+    table : str, path or xarray.Dataset
+        A table file, a shipped vehicle's name, or what :func:`~eclimb.open_table` returned.
+    vehicle : Vehicle, str or path, optional
+        The vehicle to fly (a :class:`~eclimb.Vehicle`, a vehicle file or a shipped
+        vehicle's name), used as given and refused here if it is not the table's
+        (``vehicle_sha256``). By default the table's own (:func:`~eclimb.runtime.table_vehicle.table_vehicle`: the file
+        it was built from while unchanged, else the shipped vehicle of its name), found
+        at the first flight, which refuses it if it is not the table's.
+
+    Raises
+    ------
+    TableError
+        If the table's energy or mass axis has one node (a flight moves along both), or
+        ``vehicle`` is not the table's (``vehicle_sha256``).
+    VehicleFileError
+        If ``vehicle`` does not load.
+    """
+
+    def __init__(self, table, vehicle: Vehicle | str | os.PathLike | None = None):
+        # checked once (open_table, or check_table: remembered per Dataset), not per flight
+        self.table = check_table(table) if isinstance(table, xr.Dataset) else open_table(_table_argument(table))
+        for axis, why in FLOWN_AXES.items():
+            n = self.table.sizes[axis]
+            if n < 2:
+                raise TableError(f"{self.table.attrs.get('path', '<table>')}: axis {axis!r} has {n} node "
+                                 f"({self.table[axis].values[0]:g}); expected at least 2 to fly ({why})")
+        self.atmosphere = Atmosphere.us76()
+        self.table_sha256 = _file_sha256(self.table)
+        self._vehicle = None
+        if vehicle is not None:  # given: refused now if it is not the table's, before any mission
+            self._vehicle = checked_table_vehicle(self.table, vehicle)
+        self._guides: "OrderedDict[tuple, Guide]" = OrderedDict()
+
+    def vehicle(self, name: str | None = None) -> Vehicle:
+        """The vehicle this table is flown with (the one given, else
+        :func:`~eclimb.runtime.table_vehicle.table_vehicle`, found once and kept).
+
+        Parameters
+        ----------
+        name : str, optional
+            The vehicle's name as a mission gives it: must be the table's.
+
+        Returns
+        -------
+        Vehicle
+
+        Raises
+        ------
+        MissionError
+            A ``name`` that is not the table's vehicle.
+        TableError
+            No vehicle given and none found (:func:`~eclimb.runtime.table_vehicle.table_vehicle`).
+        """
+        table_name = self.table.attrs["vehicle"]
+        if name is not None and name != table_name:
+            raise MissionError(f"vehicle={name!r}: the table is for vehicle {table_name!r}")
+        if self._vehicle is None:
+            self._vehicle = table_vehicle(self.table)
+        return self._vehicle
+
+    #: Resolved tables kept (the most recently used; one per K, pair and mode).
+    GUIDES_KEPT = 32
+
+    def guide(self, K: float, pair, mode: str) -> Guide:
+        key = (float(K), pair, mode)
+        if key in self._guides:
+            self._guides.move_to_end(key)
+        else:
+            self._guides[key] = resolve_guide(self.table, K, pair, mode)
+            while len(self._guides) > self.GUIDES_KEPT:
+                self._guides.popitem(last=False)
+        return self._guides[key]
+
+    def fly(self, mission=None, n1: float | None = None, n2: float | None = None, *, transitions: str = "auto",
+            settings: dict | None = None) -> xr.Dataset:
+        """:func:`~eclimb.fly` with this table and its vehicle."""
+        from .flight import fly
+
+        return fly(self, mission, n1, n2, transitions=transitions, settings=settings)
+
+
+def _table_argument(table):
+    """``table`` if it is something :func:`~eclimb.open_table` takes (a path or a name),
+    else a one-line TypeError."""
+    if isinstance(table, (str, os.PathLike)):
+        return table
+    raise TypeError(f"table={show_value(table)}: expected a table file's path, a shipped vehicle's name, an "
+                    f"opened table (xarray.Dataset) or a Guidance (got {type(table).__name__})")
+
+
+def _guidance(table, vehicle) -> Guidance:
+    """The Guidance of :func:`fly` and :func:`fly_batch`'s ``table`` and ``vehicle``."""
+    if not isinstance(table, Guidance):
+        return Guidance(table, vehicle)
+    if vehicle is not None:
+        raise ValueError(f"vehicle={show_value(vehicle)}: the table is a Guidance, which has its vehicle already; "
+                         "pass vehicle= to Guidance(table, vehicle=...) instead")
+    return table
