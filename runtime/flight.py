@@ -22,8 +22,9 @@ from .constants import EARTH_RADIUS
 from .eom import OBJECTIVES
 from .errors import MissionError, TableError, show_value
 from .guidance import PHASES, STOP_REASONS, Guide, Params, energy_state_prediction, fly_segment
-from .guide import Guidance, _guidance, _pair_index
+from .guide import Guidance, _pair_index
 from .mission import Mission, default_mission, load_mission
+from .prepared import _guidance
 from .schema import flag_attrs
 from .table_vehicle import check_vehicle_sha256
 from .vehicle import Vehicle

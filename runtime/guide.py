@@ -5,8 +5,8 @@ resolved for the next flight.
 
 from __future__ import annotations
 
-import hashlib
 import os
+import threading
 from collections import OrderedDict
 
 import numpy as np
@@ -14,6 +14,7 @@ import xarray as xr
 
 from .atmosphere import Atmosphere
 from .errors import MissionError, TableError, show_value
+from .file_hash import table_sha256
 from .guidance import GUIDE_VARIABLES, Guide
 from .schema import FLOWN_AXES
 from .table import check_table, open_table
@@ -21,17 +22,6 @@ from .table_vehicle import checked_table_vehicle, table_vehicle
 from .vehicle import Vehicle
 
 __all__ = ["Guidance", "resolve_guide"]
-
-
-def _file_sha256(table: xr.Dataset) -> str:
-    src = table.encoding.get("source")
-    if src and os.path.isfile(src):
-        h = hashlib.sha256()
-        with open(src, "rb") as f:
-            for chunk in iter(lambda: f.read(1 << 20), b""):
-                h.update(chunk)
-        return h.hexdigest()
-    return ""
 
 
 def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
@@ -142,6 +132,18 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
     return guide
 
 
+class _Resolved:
+    """What a :class:`Guidance` finds and resolves from its table, shared by the Guidance
+    objects of the same table and vehicle (:mod:`eclimb.runtime.prepared`): the vehicle
+    (the one given, or found at the first flight) and the guides resolved, the most
+    recently used last."""
+
+    def __init__(self, vehicle: Vehicle | None):
+        self.vehicle = vehicle
+        self.guides: "OrderedDict[tuple, Guide]" = OrderedDict()
+        self.lock = threading.Lock()
+
+
 class Guidance:
     """A table ready to fly: opened once, with its vehicle, the atmosphere and the table
     resolved at each K asked for (kept for the next flight at that K).
@@ -153,9 +155,10 @@ class Guidance:
     vehicle : Vehicle, str or path, optional
         The vehicle to fly (a :class:`~eclimb.Vehicle`, a vehicle file or a shipped
         vehicle's name), used as given and refused here if it is not the table's
-        (``vehicle_sha256``). By default the table's own (:func:`~eclimb.runtime.table_vehicle.table_vehicle`: the file
-        it was built from while unchanged, else the shipped vehicle of its name), found
-        at the first flight, which refuses it if it is not the table's.
+        (``vehicle_sha256``). By default the table's own
+        (:func:`~eclimb.runtime.table_vehicle.table_vehicle`: the file it was built from
+        while unchanged, else the shipped vehicle of its name), found at the first
+        flight, which refuses it if it is not the table's.
 
     Raises
     ------
@@ -164,22 +167,37 @@ class Guidance:
         ``vehicle`` is not the table's (``vehicle_sha256``).
     VehicleFileError
         If ``vehicle`` does not load.
+
+    Notes
+    -----
+    :func:`~eclimb.fly` given a table (not a Guidance) reuses the Guidance of an earlier
+    call with the same table and vehicle (:mod:`eclimb.runtime.prepared`).
     """
 
     def __init__(self, table, vehicle: Vehicle | str | os.PathLike | None = None):
         # checked once (open_table, or check_table: remembered per Dataset), not per flight
-        self.table = check_table(table) if isinstance(table, xr.Dataset) else open_table(_table_argument(table))
+        table = check_table(table) if isinstance(table, xr.Dataset) else open_table(_table_argument(table))
         for axis, why in FLOWN_AXES.items():
-            n = self.table.sizes[axis]
+            n = table.sizes[axis]
             if n < 2:
-                raise TableError(f"{self.table.attrs.get('path', '<table>')}: axis {axis!r} has {n} node "
-                                 f"({self.table[axis].values[0]:g}); expected at least 2 to fly ({why})")
+                raise TableError(f"{table.attrs.get('path', '<table>')}: axis {axis!r} has {n} node "
+                                 f"({table[axis].values[0]:g}); expected at least 2 to fly ({why})")
+        # a vehicle given is refused now if it is not the table's, before any mission
+        self._bind(table, _Resolved(None if vehicle is None else checked_table_vehicle(table, vehicle)))
+
+    def _bind(self, table: xr.Dataset, resolved: _Resolved) -> None:
+        self.table = table
         self.atmosphere = Atmosphere.us76()
-        self.table_sha256 = _file_sha256(self.table)
-        self._vehicle = None
-        if vehicle is not None:  # given: refused now if it is not the table's, before any mission
-            self._vehicle = checked_table_vehicle(self.table, vehicle)
-        self._guides: "OrderedDict[tuple, Guide]" = OrderedDict()
+        self.table_sha256 = table_sha256(table)
+        self._resolved = resolved
+
+    @classmethod
+    def _sharing(cls, table: xr.Dataset, resolved: _Resolved) -> "Guidance":
+        """A Guidance of ``table`` (checked before) sharing what another Guidance of the
+        same table and vehicle resolved."""
+        gd = cls.__new__(cls)
+        gd._bind(table, resolved)
+        return gd
 
     def vehicle(self, name: str | None = None) -> Vehicle:
         """The vehicle this table is flown with (the one given, else
@@ -204,22 +222,28 @@ class Guidance:
         table_name = self.table.attrs["vehicle"]
         if name is not None and name != table_name:
             raise MissionError(f"vehicle={name!r}: the table is for vehicle {table_name!r}")
-        if self._vehicle is None:
-            self._vehicle = table_vehicle(self.table)
-        return self._vehicle
+        if self._resolved.vehicle is None:
+            self._resolved.vehicle = table_vehicle(self.table)
+        return self._resolved.vehicle
 
     #: Resolved tables kept (the most recently used; one per K, pair and mode).
     GUIDES_KEPT = 32
 
     def guide(self, K: float, pair, mode: str) -> Guide:
+        """The table at ``K`` with the transitions of ``pair`` and ``mode``
+        (:func:`resolve_guide`), resolved once and kept (thread-safe)."""
         key = (float(K), pair, mode)
-        if key in self._guides:
-            self._guides.move_to_end(key)
-        else:
-            self._guides[key] = resolve_guide(self.table, K, pair, mode)
-            while len(self._guides) > self.GUIDES_KEPT:
-                self._guides.popitem(last=False)
-        return self._guides[key]
+        kept = self._resolved
+        with kept.lock:
+            if key in kept.guides:
+                kept.guides.move_to_end(key)
+                return kept.guides[key]
+        guide = resolve_guide(self.table, K, pair, mode)  # outside the lock: other threads fly meanwhile
+        with kept.lock:
+            guide = kept.guides.setdefault(key, guide)
+            while len(kept.guides) > self.GUIDES_KEPT:
+                kept.guides.popitem(last=False)
+        return guide
 
     def fly(self, mission=None, n1: float | None = None, n2: float | None = None, *, transitions: str = "auto",
             settings: dict | None = None) -> xr.Dataset:
@@ -236,13 +260,3 @@ def _table_argument(table):
         return table
     raise TypeError(f"table={show_value(table)}: expected a table file's path, a shipped vehicle's name, an "
                     f"opened table (xarray.Dataset) or a Guidance (got {type(table).__name__})")
-
-
-def _guidance(table, vehicle) -> Guidance:
-    """The Guidance of :func:`fly` and :func:`fly_batch`'s ``table`` and ``vehicle``."""
-    if not isinstance(table, Guidance):
-        return Guidance(table, vehicle)
-    if vehicle is not None:
-        raise ValueError(f"vehicle={show_value(vehicle)}: the table is a Guidance, which has its vehicle already; "
-                         "pass vehicle= to Guidance(table, vehicle=...) instead")
-    return table

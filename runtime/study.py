@@ -30,7 +30,8 @@ import numpy as np
 import xarray as xr
 
 from .flight import _BATCH_NUMBERS, _as_mission, _prepare, _record, fly_batch
-from .guide import Guidance, _guidance
+from .guide import Guidance
+from .prepared import _guidance
 from .errors import MissionError, TableError, show_value
 from .mission import End, Mission
 

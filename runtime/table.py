@@ -33,8 +33,8 @@ from .schema import (AXES, BRANCH_DIMS, EARTH_MODELS, JUMP_DIMS, JUMP_KINDS, LAB
                      REQUIRED_VARIABLES, TABLE_FORMAT, TRANSITION_DIMS)
 from .vehicle_file import special_file_kind
 
-__all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "check_table", "lookup",
-           "table_encoding", "recorded_vehicle_file"]
+__all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "table_file", "check_table",
+           "fingerprint", "lookup", "table_encoding", "recorded_vehicle_file", "recorded_vehicle_source"]
 
 #: A vehicle's name: as a vehicle file's ``name`` (runtime/vehicle_file.py), never a path.
 _NAME_RULE = "a vehicle's name (letters, digits, '_' and '-'), not a file's path"
@@ -69,14 +69,7 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
         If the file is missing, is not netCDF, is truncated, or fails
         :func:`check_table`. The message is one line naming the file.
     """
-    p = Path(path)
-    if not p.exists() and "/" not in str(path) and not str(path).endswith(".nc"):
-        from importlib import resources
-
-        shipped = Path(str(resources.files("eclimb.tables").joinpath(f"{path}.nc")))
-        if not shipped.is_file():
-            raise TableError(f"{path}: no such table file, and no shipped table of that name")
-        p = shipped
+    p = table_file(path)
     if p.is_dir():
         raise TableError(f"{p}: is a directory, not a table file")
     kind = special_file_kind(p)
@@ -96,6 +89,26 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
     return ds
 
 
+def table_file(path: str | os.PathLike) -> Path:
+    """The file :func:`open_table` reads for ``path``: the path itself, or for a shipped
+    vehicle's name (no such file, no ``/``, no ``.nc``) its shipped table.
+
+    Raises
+    ------
+    TableError
+        A name that is neither a file nor a shipped table.
+    """
+    p = Path(path)
+    if not p.exists() and "/" not in str(path) and not str(path).endswith(".nc"):
+        from importlib import resources
+
+        shipped = Path(str(resources.files("eclimb.tables").joinpath(f"{path}.nc")))
+        if not shipped.is_file():
+            raise TableError(f"{path}: no such table file, and no shipped table of that name")
+        p = shipped
+    return p
+
+
 # --------------------------------------------------------------------------------------
 # The checks
 
@@ -105,7 +118,7 @@ _CHECKED: "OrderedDict[int, tuple]" = OrderedDict()
 _CHECKED_KEPT = 64
 
 
-def _fingerprint(ds: xr.Dataset) -> tuple:
+def fingerprint(ds: xr.Dataset) -> tuple:
     """What a check depends on and a change would replace: each variable object and its
     data object, and the attributes. (Values changed in place, inside an array, are not
     seen: call :func:`check_table` with ``again=True`` after such a change.)"""
@@ -114,7 +127,7 @@ def _fingerprint(ds: xr.Dataset) -> tuple:
 
 
 def _remember(ds: xr.Dataset) -> None:
-    _CHECKED[id(ds)] = (weakref.ref(ds), _fingerprint(ds))
+    _CHECKED[id(ds)] = (weakref.ref(ds), fingerprint(ds))
     _CHECKED.move_to_end(id(ds))
     while len(_CHECKED) > _CHECKED_KEPT:
         _CHECKED.popitem(last=False)
@@ -160,7 +173,7 @@ def check_table(table: xr.Dataset, *, again: bool = False) -> xr.Dataset:
         raise TypeError(f"table={show_value(table)}: expected an energy-state table (xarray.Dataset; "
                         f"got {type(table).__name__})")
     hit = _CHECKED.get(id(table))
-    if not again and hit is not None and hit[0]() is table and hit[1] == _fingerprint(table):
+    if not again and hit is not None and hit[0]() is table and hit[1] == fingerprint(table):
         return table
     _check_content(str(table.attrs.get("path", "<table>")), table)
     _remember(table)
@@ -367,6 +380,17 @@ def _check_finite_where_valid(p: str, ds: xr.Dataset) -> None:
                              f"{_where(ds, dims, bad[0])}, where valid=1; expected a finite value wherever valid is 1")
 
 
+def recorded_vehicle_source(table: xr.Dataset) -> str | None:
+    """The vehicle file a table records it was built from (``build_config["vehicle_source"]``),
+    as recorded (not checked: :func:`recorded_vehicle_file` says whether it may be read),
+    or None."""
+    try:
+        source = json.loads(table.attrs["build_config"]).get("vehicle_source")
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return None
+    return source if isinstance(source, str) and source else None
+
+
 def recorded_vehicle_file(table: xr.Dataset) -> tuple[Path | None, str]:
     """The vehicle file a table records it was built from (``build_config["vehicle_source"]``),
     if it may be read: an absolute path to an existing regular ``.toml`` file (of at most
@@ -381,11 +405,8 @@ def recorded_vehicle_file(table: xr.Dataset) -> tuple[Path | None, str]:
         file ...", "the file it was built from, PATH, no longer exists", ...). Whether it
         is the table's vehicle (its name and sha256) is for the caller to check.
     """
-    try:
-        source = json.loads(table.attrs["build_config"]).get("vehicle_source")
-    except (KeyError, TypeError, ValueError, AttributeError):
-        source = None
-    if not (isinstance(source, str) and source):
+    source = recorded_vehicle_source(table)
+    if source is None:
         return None, "the table records no vehicle file (build_config has no vehicle_source)"
     shown = show_value(source) if any(not c.isprintable() for c in source) else source
     path = Path(source)

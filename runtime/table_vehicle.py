@@ -12,10 +12,10 @@ from pathlib import Path
 import xarray as xr
 
 from .errors import TableError, VehicleFileError, show_value
-from .table import check_table, recorded_vehicle_file
+from .table import check_table, recorded_vehicle_file, recorded_vehicle_source
 from .vehicle import Vehicle, load_vehicle, shipped_vehicles
 
-__all__ = ["table_vehicle", "checked_table_vehicle", "check_vehicle_sha256"]
+__all__ = ["table_vehicle", "checked_table_vehicle", "check_vehicle_sha256", "table_vehicle_files"]
 
 
 def _shipped_file(name) -> Path | None:
@@ -89,6 +89,16 @@ def table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None
         return load_vehicle(shipped)
     raise TableError(f"{table.attrs.get('path', '<table>')}: vehicle={name!r} is not a shipped vehicle, and {why}: "
                      f"pass its vehicle file (sha256 {sha[:16]}...) as vehicle= (eclimb fly/close: --vehicle)")
+
+
+def table_vehicle_files(table: xr.Dataset) -> tuple[Path, ...]:
+    """The files :func:`table_vehicle` may read for ``table`` without a vehicle given: the
+    file the table records (whether it may be read or not) and the shipped vehicle of the
+    table's name. While none of them changes (appears, goes or is edited), it finds the
+    same vehicle."""
+    recorded = recorded_vehicle_source(table)
+    files = (None if recorded is None else Path(recorded), _shipped_file(table.attrs["vehicle"]))
+    return tuple(p for p in files if p is not None)
 
 
 def checked_table_vehicle(table: xr.Dataset, vehicle: Vehicle | str | os.PathLike | None = None) -> Vehicle:

@@ -187,6 +187,28 @@ def test_a_recorded_file_changed_since(tmp_path, myf4):
         eclimb.fly(changed, _mission("myf4"))
 
 
+def test_a_kept_guidance_sees_its_vehicle_file_change(tmp_path, monkeypatch):
+    """fly() keeps the Guidance of a table between calls (runtime/prepared.py) with the
+    vehicle it found, only while the file it found it in is unchanged: edited into another
+    vehicle after a flight, the table is refused, by its file and as a Dataset, as a fresh
+    Guidance refuses it."""
+    from eclimb.runtime import file_hash
+    from eclimb.runtime.prepared import prepared_guidance
+
+    monkeypatch.setattr(file_hash, "SETTLED_NS", 0)  # kept at once (in use: after 2 s unchanged)
+    path = tmp_path / "myf4.toml"
+    path.write_text(_f4_text(name='name = "myf4"'))
+    table = _build(path)
+    vehicle = eclimb.load_vehicle(path)
+    for arg in (table.attrs["path"], table):
+        _assert_flown(eclimb.fly(arg, _mission("myf4")), vehicle)
+        assert prepared_guidance(arg)._resolved is prepared_guidance(arg)._resolved  # kept
+    path.write_text(_f4_text(name='name = "myf4"', mach_max='mach_max = { value = 1.6, units = "1", source = "x" }'))
+    for arg in (table.attrs["path"], table):
+        with pytest.raises(eclimb.TableError, match=r"is now vehicle 'myf4' with sha256 [0-9a-f]{16}\.\.\., not the"):
+            eclimb.fly(arg, _mission("myf4"))
+
+
 # --------------------------------------------------------------------------------------
 # (c) A modified copy of a shipped vehicle that keeps its name
 

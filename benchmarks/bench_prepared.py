@@ -1,0 +1,67 @@
+"""Cost of ``eclimb.fly`` given a table by name or as an opened Dataset, against a prepared
+``eclimb.Guidance``: the Guidance an earlier call prepared is reused
+(``runtime/prepared.py``), so after the first call each should cost what the prepared
+Guidance costs (target: within 10 %).
+
+Prints, for the F-4 standard mission and the ssto default ascent (preloaded Missions):
+the first call of each way (the first by name opens the table and resolves it; the first
+with the opened Dataset prepares its own), then the median of ``--repeat`` calls of each,
+taken in turn (so that a change in the machine's load falls on all three alike), with a
+fresh Guidance per call (what every call cost before the cache) for comparison.
+
+    python benchmarks/bench_prepared.py [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+#: Largest excess of a kept Guidance's flight over the prepared one's (the issue's target).
+TARGET_EXCESS = 0.10
+
+
+def _seconds(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeat", type=int, default=20, help="calls of each way after the first (the median is shown)")
+    args = parser.parse_args(argv)
+
+    import eclimb
+    from eclimb.runtime import scalar
+
+    print(f"eclimb {eclimb.__version__}, numba {'on' if scalar.JIT_ENABLED else 'OFF (plain Python)'}; load average "
+          f"{os.getloadavg()[0]:.2f} before the run; median of {args.repeat} calls after the first [ms]")
+    print(f"{'mission':<8} {'way':<16} {'first':>9} {'median':>9} {'vs prepared':>12}")
+    print("-" * 58)
+    for name in ("f4", "ssto"):
+        mission = eclimb.default_mission(name)
+        gd = eclimb.Guidance(name)
+        table = eclimb.open_table(name)
+        ways = {"by name": lambda: eclimb.fly(name, mission),
+                "opened table": lambda: eclimb.fly(table, mission),
+                "prepared": lambda: eclimb.fly(gd, mission),
+                "fresh Guidance": lambda: eclimb.fly(eclimb.Guidance(name), mission)}
+        first = {way: _seconds(fn) for way, fn in ways.items()}
+        times = {way: [] for way in ways}
+        for _ in range(args.repeat):
+            for way, fn in ways.items():
+                times[way].append(_seconds(fn))
+        median = {way: float(np.median(t)) for way, t in times.items()}
+        for way in ways:
+            excess = median[way] / median["prepared"] - 1.0
+            verdict = "" if way in ("prepared", "fresh Guidance") else ("ok" if excess <= TARGET_EXCESS else "MISSED")
+            print(f"{name:<8} {way:<16} {1e3 * first[way]:>9.2f} {1e3 * median[way]:>9.2f} {100 * excess:>+11.1f}% "
+                  f"{verdict}")
+
+
+if __name__ == "__main__":
+    main()
