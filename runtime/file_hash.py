@@ -50,15 +50,21 @@ def settled(signature: tuple | None, now_ns: int | None = None) -> bool:
     return max(signature[3], signature[4]) < now - SETTLED_NS
 
 
-def file_sha256(path: str | os.PathLike) -> str:
+def file_sha256(path: str | os.PathLike, signature: tuple | None = None) -> str:
     """The sha256 (hexadecimal) of a regular file's content, read once per version.
+
+    Parameters
+    ----------
+    path : str or path-like
+    signature : tuple, optional
+        The file's :func:`file_signature` if the caller has just taken it.
 
     Raises
     ------
     OSError
         If the file cannot be read.
     """
-    sig = file_signature(path)
+    sig = file_signature(path) if signature is None else signature
     with _LOCK:
         if sig is not None and sig in _HASHED:
             _HASHED.move_to_end(sig)

@@ -152,7 +152,7 @@ def _for_file(table, vehicle, vkey: tuple) -> Guidance:
     sig = file_signature(path)
     if not settled(sig):  # missing, not a regular file (Guidance says which), or changing
         return Guidance(table, vehicle)
-    key = (str(path), file_sha256(path), vkey)
+    key = (str(path), file_sha256(path, sig), vkey)
     with _LOCK:
         entry = _BY_FILE.get(key)
         if entry is not None:

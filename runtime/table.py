@@ -16,6 +16,7 @@ the same way: :func:`check_table`, done once per Dataset object and remembered.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -100,13 +101,19 @@ def table_file(path: str | os.PathLike) -> Path:
     """
     p = Path(path)
     if not p.exists() and "/" not in str(path) and not str(path).endswith(".nc"):
-        from importlib import resources
-
-        shipped = Path(str(resources.files("eclimb.tables").joinpath(f"{path}.nc")))
+        shipped = _shipped_tables() / f"{path}.nc"
         if not shipped.is_file():
             raise TableError(f"{path}: no such table file, and no shipped table of that name")
         p = shipped
     return p
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_tables() -> Path:
+    """The folder of the shipped tables (the package eclimb.tables)."""
+    from importlib import resources
+
+    return Path(str(resources.files("eclimb.tables")))
 
 
 # --------------------------------------------------------------------------------------
