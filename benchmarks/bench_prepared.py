@@ -6,8 +6,10 @@ Guidance costs (target: within 10 %).
 Prints, for the F-4 standard mission and the ssto default ascent (preloaded Missions):
 the first call of each way (the first by name opens the table and resolves it; the first
 with the opened Dataset prepares its own), then the median of ``--repeat`` calls of each,
-taken in turn (so that a change in the machine's load falls on all three alike), with a
-fresh Guidance per call (what every call cost before the cache) for comparison.
+taken in rounds of one call of each way (each way first in turn), with a fresh Guidance
+per call (what every call cost before the cache) for comparison; "vs prepared" is the
+median over the rounds of the call's time over the prepared Guidance's (so that a change
+in the machine's load falls on both alike).
 
     python benchmarks/bench_prepared.py [--repeat N]
 """
@@ -52,12 +54,14 @@ def main(argv=None) -> None:
                 "fresh Guidance": lambda: eclimb.fly(eclimb.Guidance(name), mission)}
         first = {way: _seconds(fn) for way, fn in ways.items()}
         times = {way: [] for way in ways}
-        for _ in range(args.repeat):
-            for way, fn in ways.items():
-                times[way].append(_seconds(fn))
+        order = list(ways)
+        for i in range(args.repeat):
+            for way in order[i % len(order):] + order[:i % len(order)]:  # each way first in turn
+                times[way].append(_seconds(ways[way]))
         median = {way: float(np.median(t)) for way, t in times.items()}
         for way in ways:
-            excess = median[way] / median["prepared"] - 1.0
+            # the median of each round's ratio: a change of the machine's load falls on both sides
+            excess = float(np.median(np.array(times[way]) / np.array(times["prepared"]))) - 1.0
             verdict = "" if way in ("prepared", "fresh Guidance") else ("ok" if excess <= TARGET_EXCESS else "MISSED")
             print(f"{name:<8} {way:<16} {1e3 * first[way]:>9.2f} {1e3 * median[way]:>9.2f} {100 * excess:>+11.1f}% "
                   f"{verdict}")
