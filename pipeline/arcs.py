@@ -13,13 +13,14 @@ import numpy as np
 import xarray as xr
 
 from eclimb.runtime.earth import energy_height
-from eclimb.runtime.flight import checked_table_vehicle
+from eclimb.runtime.errors import show_value
+from eclimb.runtime.schema import TRANSITION_STATUS
+from eclimb.runtime.table_vehicle import checked_table_vehicle
 from eclimb.runtime.vehicle import Vehicle
-from eclimb.runtime.vehicle_file import show_value
 
 from .build import table_column_inputs
 from .energy_state import make_problem
-from .transitions import TRANSITION_STATUS, _lane_interp, _side_nodes, fly_arcs, node_branch_state
+from .transitions import _lane_interp, _side_nodes, fly_arcs, node_branch_state
 
 __all__ = ["transition_arcs"]
 
@@ -50,7 +51,7 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
         every pair whose ``transition_status`` is ``ok``.
     vehicle : Vehicle, str or path, optional
         The table's vehicle (default: the one it is flown with,
-        :func:`~eclimb.runtime.flight.table_vehicle`); its sha256 must be the table's.
+        :func:`~eclimb.runtime.table_vehicle.table_vehicle`); its sha256 must be the table's.
     max_steps : int, optional
         Steps of 1 s allowed per arc.
 

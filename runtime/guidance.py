@@ -2,7 +2,7 @@
 integrator that flies the full point-mass equations with them (METHOD.md §7–8).
 
 Everything here works on scalars and plain arrays so that it compiles with numba
-(:data:`~eclimb.runtime.scalar.jit`); without numba the same code runs as Python, the
+(:func:`~eclimb.runtime.jit.jit`); without numba the same code runs as Python, the
 checking path. :mod:`eclimb.runtime.flight` prepares the inputs and reads the results.
 
 The guidance is a :class:`Guide`: the table resolved at one K (the mission's) over
@@ -439,7 +439,7 @@ def _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, out):
 def alpha_warm(model, atm, h, V, m, pa, pr, n, alpha0, radius, flat_earth):
     """α for the load factor n by secant iterations from the previous step's α0 (a few
     lift evaluations), falling back to the full bracketed solve
-    (:func:`~eclimb.runtime.scalar.alpha_for_load_factor_s`) where they do not converge
+    (:func:`~eclimb.runtime.alpha.alpha_for_load_factor_s`) where they do not converge
     inside [α_min, α_max] on a rising branch of n(α). [rad]"""
     a_lo = model.alpha_min
     a_hi = model.alpha_max

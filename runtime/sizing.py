@@ -49,8 +49,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
+from .errors import SizingError, VehicleFileError, show_value
 from .vehicle import SIZING_SUFFIX, names_a_file
-from .vehicle_file import VehicleFileError, _Section, read_input_file, show_value, toml_text
+from .vehicle_file import _Section, read_input_file, toml_text
 from .vehicle_model import VehicleModel
 
 __all__ = ["CLOSURE_STATUS", "Sizing", "SizingError", "close_vehicle", "load_sizing", "scaled_model"]
@@ -65,11 +66,6 @@ CLOSURE_STATUS = {
     "not_converged": "the iteration stopped at max_iterations above the tolerance",
     "ascent_failed": "the ascent did not reach its end (its reason in ascent_status)",
 }
-
-
-class SizingError(ValueError):
-    """A sizing file or a closure's input is unusable; the message names the field, value
-    and expectation."""
 
 
 @dataclass(frozen=True)
@@ -304,7 +300,8 @@ def close_vehicle(table, payload_mass_kg: float, payload_volume_m3: float, K, si
     MissionError, TableError
         As :func:`~eclimb.runtime.flight.fly` for the mission and the table.
     """
-    from .flight import Guidance, _as_mission, _prepare, fly_batch
+    from .flight import _as_mission, _prepare, fly_batch
+    from .guide import Guidance
 
     gd = table if isinstance(table, Guidance) else Guidance(table)
     name = gd.table.attrs["vehicle"]

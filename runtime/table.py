@@ -16,6 +16,7 @@ the same way: :func:`check_table`, done once per Dataset object and remembered.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -28,52 +29,13 @@ import numpy as np
 import xarray as xr
 
 from .eom import OBJECTIVES
-from .vehicle_file import show_value, special_file_kind
+from .errors import TableError, show_value
+from .schema import (AXES, BRANCH_DIMS, EARTH_MODELS, JUMP_DIMS, JUMP_KINDS, LABELS, LAYOUT, REQUIRED_ATTRS,
+                     REQUIRED_VARIABLES, TABLE_FORMAT, TRANSITION_DIMS)
+from .vehicle_file import special_file_kind
 
-__all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "check_table", "lookup",
-           "table_encoding", "recorded_vehicle_file"]
-
-#: Version of the table layout written by the pipeline and read here.
-TABLE_FORMAT = 1
-
-REQUIRED_VARIABLES = ("V", "h", "mach", "alpha", "pi_a", "pi_r", "T_V", "D", "P", "Phi", "P_over_Phi", "q",
-                      "constraint", "valid", "jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2", "jump_gamma1",
-                      "jump_gamma2", "jump_kind", "jump_count", "fuel_flow", "V_bar", "depart_E", "rejoin_E",
-                      "transition_status", "best_n1", "best_n2", "transition_n1", "transition_n2", "track_cost",
-                      "pair_cost")
-#: Variables that label a discrete choice: taken from the nearest node, never interpolated.
-LABELS = ("pi_a", "pi_r", "constraint", "valid")
-
-REQUIRED_ATTRS = ("vehicle", "vehicle_sha256", "objective", "earth_model", "omega_gamma", "build_config")
-
-#: The table's layout: the dimensions of each variable (those listed in
-#: :data:`REQUIRED_VARIABLES` must be present; the others are checked where present).
-BRANCH_DIMS = ("branch", "energy", "mass", "K")
-JUMP_DIMS = ("jump", "mass", "K")
-TRANSITION_DIMS = ("jump", "n1", "n2", "mass", "K")
-LAYOUT = {
-    **{name: BRANCH_DIMS for name in ("V", "h", "mach", "alpha", "pi_a", "pi_r", "T_V", "D", "P", "Phi",
-                                      "P_over_Phi", "q", "fuel_flow", "constraint", "valid")},
-    **{name: JUMP_DIMS for name in ("jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2", "jump_gamma1",
-                                    "jump_gamma2", "jump_P_over_Phi1", "jump_P_over_Phi2", "jump_kind",
-                                    "jump_constraint1", "jump_constraint2", "best_n1", "best_n2", "track_cost",
-                                    "pair_cost", "choice_E0", "choice_E1")},
-    **{name: TRANSITION_DIMS for name in ("transition_n1", "transition_n2", "V_bar", "gamma_bar", "h_bar",
-                                          "depart_E", "rejoin_E", "rejoin_dh", "rejoin_dgamma", "transition_time",
-                                          "transition_fuel", "transition_cost", "excess_time", "excess_fuel",
-                                          "excess_cost", "transition_q_peak", "transition_alpha_peak",
-                                          "transition_n_low", "transition_n_high", "transition_status")},
-    "jump_count": ("mass", "K"),
-}
-
-#: The axes (coordinates over their own dimension): finite and strictly increasing.
-AXES = ("energy", "mass", "K", "n1", "n2")
-
-#: Earth models a table is built on (its ``earth_model`` attribute).
-EARTH_MODELS = ("flat", "spherical")
-
-#: Jump kinds (``jump_kind``): 0 no jump in this slot, 1 dive, 2 climb.
-JUMP_KINDS = ("none", "dive", "climb")
+__all__ = ["TABLE_FORMAT", "REQUIRED_VARIABLES", "TableError", "open_table", "table_file", "check_table",
+           "fingerprint", "lookup", "table_encoding", "recorded_vehicle_file", "recorded_vehicle_source"]
 
 #: A vehicle's name: as a vehicle file's ``name`` (runtime/vehicle_file.py), never a path.
 _NAME_RULE = "a vehicle's name (letters, digits, '_' and '-'), not a file's path"
@@ -81,10 +43,6 @@ _SHA256 = re.compile(r"[0-9a-f]{64}")
 
 #: The largest vehicle file a table's recorded ``vehicle_source`` is read from. [bytes]
 _MAX_VEHICLE_FILE = 1 << 22
-
-
-class TableError(ValueError):
-    """A file that is not a usable energy-state table."""
 
 
 def table_encoding(ds: xr.Dataset) -> dict:
@@ -112,14 +70,7 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
         If the file is missing, is not netCDF, is truncated, or fails
         :func:`check_table`. The message is one line naming the file.
     """
-    p = Path(path)
-    if not p.exists() and "/" not in str(path) and not str(path).endswith(".nc"):
-        from importlib import resources
-
-        shipped = Path(str(resources.files("eclimb.tables").joinpath(f"{path}.nc")))
-        if not shipped.is_file():
-            raise TableError(f"{path}: no such table file, and no shipped table of that name")
-        p = shipped
+    p = table_file(path)
     if p.is_dir():
         raise TableError(f"{p}: is a directory, not a table file")
     kind = special_file_kind(p)
@@ -139,6 +90,32 @@ def open_table(path: str | os.PathLike) -> xr.Dataset:
     return ds
 
 
+def table_file(path: str | os.PathLike) -> Path:
+    """The file :func:`open_table` reads for ``path``: the path itself, or for a shipped
+    vehicle's name (no such file, no ``/``, no ``.nc``) its shipped table.
+
+    Raises
+    ------
+    TableError
+        A name that is neither a file nor a shipped table.
+    """
+    p = Path(path)
+    if not p.exists() and "/" not in str(path) and not str(path).endswith(".nc"):
+        shipped = _shipped_tables() / f"{path}.nc"
+        if not shipped.is_file():
+            raise TableError(f"{path}: no such table file, and no shipped table of that name")
+        p = shipped
+    return p
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_tables() -> Path:
+    """The folder of the shipped tables (the package eclimb.tables)."""
+    from importlib import resources
+
+    return Path(str(resources.files("eclimb.tables")))
+
+
 # --------------------------------------------------------------------------------------
 # The checks
 
@@ -148,7 +125,7 @@ _CHECKED: "OrderedDict[int, tuple]" = OrderedDict()
 _CHECKED_KEPT = 64
 
 
-def _fingerprint(ds: xr.Dataset) -> tuple:
+def fingerprint(ds: xr.Dataset) -> tuple:
     """What a check depends on and a change would replace: each variable object and its
     data object, and the attributes. (Values changed in place, inside an array, are not
     seen: call :func:`check_table` with ``again=True`` after such a change.)"""
@@ -157,7 +134,7 @@ def _fingerprint(ds: xr.Dataset) -> tuple:
 
 
 def _remember(ds: xr.Dataset) -> None:
-    _CHECKED[id(ds)] = (weakref.ref(ds), _fingerprint(ds))
+    _CHECKED[id(ds)] = (weakref.ref(ds), fingerprint(ds))
     _CHECKED.move_to_end(id(ds))
     while len(_CHECKED) > _CHECKED_KEPT:
         _CHECKED.popitem(last=False)
@@ -203,7 +180,7 @@ def check_table(table: xr.Dataset, *, again: bool = False) -> xr.Dataset:
         raise TypeError(f"table={show_value(table)}: expected an energy-state table (xarray.Dataset; "
                         f"got {type(table).__name__})")
     hit = _CHECKED.get(id(table))
-    if not again and hit is not None and hit[0]() is table and hit[1] == _fingerprint(table):
+    if not again and hit is not None and hit[0]() is table and hit[1] == fingerprint(table):
         return table
     _check_content(str(table.attrs.get("path", "<table>")), table)
     _remember(table)
@@ -355,7 +332,7 @@ def _where(ds: xr.Dataset, dims, index) -> str:
 
 def _check_flags(p: str, ds: xr.Dataset) -> None:
     for name, allowed, meaning in (("valid", (0, 1), "0 or 1"),
-                                   ("jump_kind", (0, 1, 2), "0 (no jump), 1 (dive) or 2 (climb)")):
+                                   ("jump_kind", tuple(range(len(JUMP_KINDS))), "0 (no jump), 1 (dive) or 2 (climb)")):
         values = ds[name].values
         bad = np.argwhere(~np.isin(values, allowed))
         if bad.size:
@@ -410,6 +387,17 @@ def _check_finite_where_valid(p: str, ds: xr.Dataset) -> None:
                              f"{_where(ds, dims, bad[0])}, where valid=1; expected a finite value wherever valid is 1")
 
 
+def recorded_vehicle_source(table: xr.Dataset) -> str | None:
+    """The vehicle file a table records it was built from (``build_config["vehicle_source"]``),
+    as recorded (not checked: :func:`recorded_vehicle_file` says whether it may be read),
+    or None."""
+    try:
+        source = json.loads(table.attrs["build_config"]).get("vehicle_source")
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return None
+    return source if isinstance(source, str) and source else None
+
+
 def recorded_vehicle_file(table: xr.Dataset) -> tuple[Path | None, str]:
     """The vehicle file a table records it was built from (``build_config["vehicle_source"]``),
     if it may be read: an absolute path to an existing regular ``.toml`` file (of at most
@@ -424,11 +412,8 @@ def recorded_vehicle_file(table: xr.Dataset) -> tuple[Path | None, str]:
         file ...", "the file it was built from, PATH, no longer exists", ...). Whether it
         is the table's vehicle (its name and sha256) is for the caller to check.
     """
-    try:
-        source = json.loads(table.attrs["build_config"]).get("vehicle_source")
-    except (KeyError, TypeError, ValueError, AttributeError):
-        source = None
-    if not (isinstance(source, str) and source):
+    source = recorded_vehicle_source(table)
+    if source is None:
         return None, "the table records no vehicle file (build_config has no vehicle_source)"
     shown = show_value(source) if any(not c.isprintable() for c in source) else source
     path = Path(source)
@@ -545,7 +530,7 @@ def lookup(table: xr.Dataset, E, m, K=0.0,
     energy = table["energy"].values
     u_axis = -1.0 / table["mass"].values  # increasing with mass
     Ks = table["K"].values
-    arrays = {name: table[name].values for name in set(names) | {"valid", "constraint", "pi_a", "pi_r"}}
+    arrays = {name: table[name].values for name in set(names) | set(LABELS)}
     jE = table["jump_E"].values  # (jump, mass, K)
     u = -1.0 / m
     # Jump energies at the query's mass and K: linear between the columns that have them.

@@ -17,8 +17,9 @@ from pathlib import Path
 
 from .aerodynamics import aerodynamic_coefficients
 from .atmosphere import AtmosphereState
+from .errors import VehicleFileError
 from .propulsion import airbreather_max_thrust, rocket_max_thrust
-from .vehicle_file import VehicleFileError, read_vehicle_file
+from .vehicle_file import read_vehicle_file
 from .vehicle_model import VehicleModel, build_model
 
 __all__ = ["Vehicle", "load_vehicle", "shipped_vehicles"]

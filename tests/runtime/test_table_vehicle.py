@@ -1,4 +1,4 @@
-"""The vehicle a table is flown with (runtime/flight.py: ``table_vehicle``, ``Guidance``),
+"""The vehicle a table is flown with (runtime/table_vehicle.py: ``table_vehicle``; ``Guidance``),
 and the axes a table needs to be flown.
 
 A table records the vehicle file it was built from (``build_config["vehicle_source"]``)
@@ -24,7 +24,8 @@ import xarray as xr
 
 import eclimb
 from eclimb import cli
-from eclimb.runtime.flight import Guidance, table_vehicle
+from eclimb.runtime.guide import Guidance
+from eclimb.runtime.table_vehicle import table_vehicle
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -186,6 +187,28 @@ def test_a_recorded_file_changed_since(tmp_path, myf4):
         eclimb.fly(changed, _mission("myf4"))
 
 
+def test_a_kept_guidance_sees_its_vehicle_file_change(tmp_path, monkeypatch):
+    """fly() keeps the Guidance of a table between calls (runtime/prepared.py) with the
+    vehicle it found, only while the file it found it in is unchanged: edited into another
+    vehicle after a flight, the table is refused, by its file and as a Dataset, as a fresh
+    Guidance refuses it."""
+    from eclimb.runtime import file_hash
+    from eclimb.runtime.prepared import prepared_guidance
+
+    monkeypatch.setattr(file_hash, "SETTLED_NS", 0)  # kept at once (in use: after 2 s unchanged)
+    path = tmp_path / "myf4.toml"
+    path.write_text(_f4_text(name='name = "myf4"'))
+    table = _build(path)
+    vehicle = eclimb.load_vehicle(path)
+    for arg in (table.attrs["path"], table):
+        _assert_flown(eclimb.fly(arg, _mission("myf4")), vehicle)
+        assert prepared_guidance(arg)._resolved is prepared_guidance(arg)._resolved  # kept
+    path.write_text(_f4_text(name='name = "myf4"', mach_max='mach_max = { value = 1.6, units = "1", source = "x" }'))
+    for arg in (table.attrs["path"], table):
+        with pytest.raises(eclimb.TableError, match=r"is now vehicle 'myf4' with sha256 [0-9a-f]{16}\.\.\., not the"):
+            eclimb.fly(arg, _mission("myf4"))
+
+
 # --------------------------------------------------------------------------------------
 # (c) A modified copy of a shipped vehicle that keeps its name
 
@@ -341,12 +364,12 @@ def test_a_relative_vehicle_path_is_recorded_absolute(tmp_path, monkeypatch):
 
 @pytest.fixture
 def loads(monkeypatch):
-    """The arguments of every load_vehicle call of runtime/flight.py."""
-    import eclimb.runtime.flight as flight
+    """The arguments of every load_vehicle call of runtime/table_vehicle.py."""
+    import eclimb.runtime.table_vehicle as table_vehicle_module
 
     calls = []
-    real = flight.load_vehicle
-    monkeypatch.setattr(flight, "load_vehicle", lambda arg: calls.append(str(arg)) or real(arg))
+    real = table_vehicle_module.load_vehicle
+    monkeypatch.setattr(table_vehicle_module, "load_vehicle", lambda arg: calls.append(str(arg)) or real(arg))
     return calls
 
 
