@@ -20,8 +20,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .constants import G_STANDARD
-from .scalar import (_normal_residual_s, alpha_for_load_factor_s, atmosphere_s, forces_s, gravity_s, jit,
-                     normal_terms_s, rhs_forces_s, rhs_s)
+from .integrator import _rk4, alpha_warm, energy_of
+from .scalar import atmosphere_s, forces_s, gravity_s, jit
 
 #: Variables of :attr:`Guide.values`, in order.
 GUIDE_VARIABLES = ("h", "P", "Phi", "fuel_flow", "pi_a", "pi_r", "valid")
@@ -294,14 +294,6 @@ def next_jump(g, m, passed):
 
 
 @jit
-def energy_of(h, V, radius, flat_earth):
-    """Energy height E = h R/(R+h) + V²/(2 g_s) (h + V²/(2 g_s) on a flat Earth). [m]"""
-    if flat_earth:
-        return h + 0.5 * V * V / G_STANDARD
-    return h * radius / (radius + h) + 0.5 * V * V / G_STANDARD
-
-
-@jit
 def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth):
     """Lowest altitude at energy E where the speed is at most ``max_mach``. [m]"""
     lo = -1000.0
@@ -330,56 +322,6 @@ def track_load_factor(h, V, gamma, h_ref, gamma_ref, g, p):
     gdot = 2.0 * p.zeta * p.omega * (gamma_ref + corr - gamma)
     centrifugal = 0.0 if p.flat_earth else V / (p.radius + h)
     return V / g * (gdot + (g / V - centrifugal) * math.cos(gamma) - 2.0 * p.omega_gamma)
-
-
-@jit
-def _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, out):
-    """One RK4 step with the controls held; returns the forces at its start."""
-    f1 = rhs_forces_s(y[0], y[1], y[2], y[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth,
-                      p.K, p.objective, k1)
-    for q in range(7):
-        tmp[q] = y[q] + 0.5 * dt * k1[q]
-    rhs_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth, p.K,
-          p.objective, k2)
-    for q in range(7):
-        tmp[q] = y[q] + 0.5 * dt * k2[q]
-    rhs_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth, p.K,
-          p.objective, k3)
-    for q in range(7):
-        tmp[q] = y[q] + dt * k3[q]
-    rhs_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth, p.K,
-          p.objective, k4)
-    for q in range(7):
-        out[q] = y[q] + dt / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
-    return f1
-
-
-@jit
-def alpha_warm(model, atm, h, V, m, pa, pr, n, alpha0, radius, flat_earth):
-    """α for the load factor n by secant iterations from the previous step's α0 (a few
-    lift evaluations), falling back to the full bracketed solve
-    (:func:`~eclimb.runtime.scalar.alpha_for_load_factor_s`) where they do not converge
-    inside [α_min, α_max] on a rising branch of n(α). [rad]"""
-    a_lo = model.alpha_min
-    a_hi = model.alpha_max
-    if a_lo < alpha0 < a_hi:
-        mach, q_s, t_a0, t_a1, t_r, need = normal_terms_s(model, atm, h, V, m, pa, pr, n, radius, flat_earth)
-        a = alpha0
-        b = alpha0 + 1e-4
-        fa = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, a)
-        fb = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, b)
-        for _ in range(8):
-            if fb == fa or (fb - fa) / (b - a) <= 0.0:
-                break
-            c = b - fb * (b - a) / (fb - fa)
-            if not (a_lo <= c <= a_hi):
-                break
-            a, fa = b, fb
-            b = c
-            fb = _normal_residual_s(model, mach, q_s, t_a0, t_a1, t_r, need, b)
-            if abs(b - a) < 1e-11:
-                return b
-    return alpha_for_load_factor_s(model, atm, h, V, m, pa, pr, n, radius, flat_earth)[0]
 
 
 @jit
