@@ -2,9 +2,9 @@
 
 A table keeps each transition's end points (departure, V̄ at Ē, rejoin) and its costs,
 not its path. :func:`transition_arcs` flies the two arcs again with the build's own code
-(:func:`~eclimb.pipeline.transitions.fly_arcs`, the same RK4 steps, one step per call so
-that every state is kept), from the branch state the build departs from, and returns
-them; the end points and costs are the table's to rounding (tested).
+(:func:`~eclimb.pipeline.transitions.fly_arc_paths`: the same kernel, a flight's RK4
+steps, every step's state kept), from the branch state the build departs from, and
+returns them; the end points and costs are the table's to rounding (tested).
 """
 
 from __future__ import annotations
@@ -14,14 +14,18 @@ import xarray as xr
 
 from eclimb.runtime.earth import energy_height
 from eclimb.runtime.flight import checked_table_vehicle
+from eclimb.runtime.integrator import ARC_RECORD
 from eclimb.runtime.vehicle import Vehicle
 from eclimb.runtime.vehicle_file import show_value
 
 from .build import table_column_inputs
 from .energy_state import make_problem
-from .transitions import TRANSITION_STATUS, _lane_interp, _side_nodes, fly_arcs, node_branch_state
+from .transitions import ARC_STATUS, TRANSITION_STATUS, _lane_interp, _side_nodes, fly_arc_paths, node_branch_state
 
 __all__ = ["transition_arcs"]
+
+#: Columns of an arc's record kept: t, h, V, γ, m (runtime.integrator.ARC_RECORD).
+_REC = [ARC_RECORD.index(name) for name in ("t", "h", "V", "gamma", "m")]
 
 
 def _node(table: xr.Dataset, axis: str, value: float) -> int:
@@ -119,33 +123,31 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
 
     n1, n2, E_d = pick("transition_n1"), pick("transition_n2"), pick("depart_E")
     h, V, gamma, m, pa1, pr1 = node_branch_state(pb, energy, before, np.full(L, float(table.mass[j])))(E_d, lanes)
-    y = [h.copy(), V.copy(), gamma.copy(), m.copy()]
-    t = np.zeros(L)
-    rows = [[(0.0, 1, h[i], V[i], gamma[i], m[i])] for i in lanes]
     # arc 1 up to Ē; arc 2 with the joined branch's throttles until γ crosses its path angle
     pa2 = np.round(_lane_interp((energy, after["pi_a"]), lanes, E_bar * (1 + 1e-9)))
     pr2 = np.round(_lane_interp((energy, after["pi_r"]), lanes, E_bar * (1 + 1e-9)))
-    for arc, n, pa, pr in ((1, n1, pa1, pr1), (2, n2, pa2, pr2)):
-        active = lanes.copy()
-        for _ in range(max_steps):
-            if active.size == 0:
-                break
-            stop = {"stop_E": E_bar[active]} if arc == 1 else {"stop_gamma": (energy, after["gamma"][active])}
-            r = fly_arcs(pb, *(x[active] for x in y), n[active], pa[active], pr[active], dt=1.0, t_max=1.0, **stop)
-            if np.any((r.status != 0) & (r.status != 2)):
-                raise ValueError(f"arc {arc} stopped short (status {r.status.tolist()}): not the table's transition")
-            for x, new in zip(y, (r.h, r.V, r.gamma, r.m)):
-                x[active] = new
-            t[active] += r.t
-            for i, lane in enumerate(active):
-                rows[lane].append((t[lane], arc, r.h[i], r.V[i], r.gamma[i], r.m[i]))
-            active = active[r.status == 2]
-        if active.size:
+    r1, path1, k1 = fly_arc_paths(pb, h, V, gamma, m, n1, pa1, pr1, stop_E=E_bar, max_steps=max_steps)
+    r2, path2, k2 = fly_arc_paths(pb, r1.h, r1.V, r1.gamma, r1.m, n2, pa2, pr2, stop_gamma=(energy, after["gamma"]),
+                                  max_steps=max_steps)
+    for arc, r in ((1, r1), (2, r2)):
+        if np.any(r.status == ARC_STATUS.index("time_limit")):
             raise ValueError(f"arc {arc} did not end within max_steps={max_steps}")
+        if np.any(r.status != 0):
+            raise ValueError(f"arc {arc} stopped short (status {r.status.tolist()}): not the table's transition")
+    # each pair's rows (t, arc, h, V, γ, m): arc 1's, then arc 2's after its start (arc 1's
+    # end, at Ē), its time running on from there
+    rows = []
+    for i in lanes:
+        one = path1[i, :k1[i]][:, _REC]
+        two = path2[i, 1:k2[i]][:, _REC]
+        two[:, 0] += r1.t[i]
+        steps = np.concatenate([one, two])
+        arc = np.r_[np.ones(len(one)), np.full(len(two), 2.0)]
+        rows.append(np.c_[steps[:, :1], arc, steps[:, 1:]])
     n_step = max(len(r) for r in rows) if rows else 0
     data = np.full((6, L, n_step), np.nan)
     for lane, r in enumerate(rows):
-        data[:, lane, :len(r)] = np.array(r).T
+        data[:, lane, :len(r)] = r.T
     arc_code = np.where(np.isfinite(data[1]), data[1], -1).astype(np.int8)
     E = energy_height(data[2], data[3], flat_earth=flat)
     dims = ("pair", "step")

@@ -3,9 +3,10 @@
 A transition replaces a jump of the energy-state path by two arcs of constant load
 factor, flown with Eq. 1 (ε1 = ε2 = 1): n1 from the departure energy E_d on the branch
 before the jump until E = Ē, then n2 until the branch after it can be rejoined. Many
-arcs are flown at once, as lanes of one array, by a fixed-step fourth-order
-Runge–Kutta scheme; α comes at every stage from ``L + T_γ = n m g``. An arc stops at an
-event (an energy reached), located inside the last step by one partial step.
+arcs (lanes) are flown by one compiled loop with a flight's own steps
+(:mod:`eclimb.runtime.integrator`): fixed-step RK4, α from ``L + T_γ = n m g`` at each
+step's start and held over the step. An arc stops at an event (an energy reached, or
+the branch's path angle crossed), landed on inside the last step by a partial step.
 
 The departure energy is the root of ``V(Ē; E_d) − V̄``: found by a scan of trial
 departures below Ē, all flown together, then Illinois iterations on the bracket.
@@ -13,24 +14,19 @@ departures below Ē, all flown together, then Illinois iterations on the bracket
 
 from __future__ import annotations
 
+import math
 from typing import Callable, NamedTuple
 
 import numpy as np
 
 from eclimb.runtime.constants import G_STANDARD
-from eclimb.runtime.earth import energy_height
-from eclimb.runtime.eom import forces
+from eclimb.runtime.guidance import Params
+from eclimb.runtime.integrator import ARC_COLUMNS, ARC_RECORD, ARC_STATUS, fly_arc_lanes
 
-from .energy_state import Problem, _altitude, solve_alpha
+from .energy_state import Problem, _altitude
 
-__all__ = ["ARC_STATUS", "TRANSITION_STATUS", "ArcResult", "column_transitions", "find_departure", "fly_arcs",
-           "node_branch_state"]
-
-#: Arc status codes.
-ARC_STATUS = ("event", "alpha_limit", "time_limit", "ground")
-
-#: Integrated quantities, in the order of the state vector after (h, V, gamma, m).
-_EXTRA = ("t", "fuel", "volume")
+__all__ = ["ARC_STATUS", "TRANSITION_STATUS", "ArcResult", "arc_params", "column_transitions", "find_departure",
+           "fly_arc_paths", "fly_arcs", "node_branch_state"]
 
 
 class ArcResult(NamedTuple):
@@ -51,37 +47,6 @@ class ArcResult(NamedTuple):
     status: np.ndarray  #: ARC_STATUS code
 
 
-def _rates(pb: Problem, y, n, pi_a, pi_r):
-    """d/dt of (h, V, γ, m, t, fuel, volume) with α such that L + T_γ = n m g; also whether
-    α was found, α, and the forces."""
-    h, V, gamma, m = y[0], y[1], y[2], y[3]
-    alpha = solve_alpha(pb, h, V, m, pi_a, pi_r, load_factor=n)
-    ok = np.isfinite(alpha)
-    a = np.where(ok, alpha, 0.0)
-    f = forces(pb.model, pb.atmosphere, h, V, m, a, pi_a, pi_r, radius=pb.radius, flat_earth=pb.flat_earth)
-    sin_g, cos_g = np.sin(gamma), np.cos(gamma)
-    centrifugal = 0.0 if pb.flat_earth else V / (pb.radius + h)
-    out = np.empty_like(y)
-    out[0] = V * sin_g
-    out[1] = (f.thrust_along - f.drag) / m - f.gravity * sin_g
-    out[2] = n * f.gravity / V - (f.gravity / V - centrifugal) * cos_g + 2.0 * pb.omega_gamma
-    beta = f.beta_a + f.beta_r
-    out[3] = -beta
-    out[4] = 1.0
-    out[5] = beta
-    out[6] = f.beta_a / pb.model.ab_density + f.beta_r / pb.model.rk_density
-    return out, ok, a, f
-
-
-def _step(pb, y, dt, n, pa, pr):
-    """One RK4 step; whether α was found at every stage, and α and the forces at its start."""
-    k1, ok1, a1, f1 = _rates(pb, y, n, pa, pr)
-    k2, ok2, _, _ = _rates(pb, y + 0.5 * dt * k1, n, pa, pr)
-    k3, ok3, _, _ = _rates(pb, y + 0.5 * dt * k2, n, pa, pr)
-    k4, ok4, _, _ = _rates(pb, y + dt * k3, n, pa, pr)
-    return y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), ok1 & ok2 & ok3 & ok4, a1, f1
-
-
 def _lane_interp(nodes, lanes, E):
     """Per-lane linear interpolation in E of node values (clamped at the ends)."""
     energy, values = nodes
@@ -90,13 +55,43 @@ def _lane_interp(nodes, lanes, E):
     return values[lanes, i] * (1.0 - w) + values[lanes, i + 1] * w
 
 
-def _energy(pb: Problem, h, V):
-    return energy_height(h, V, radius=pb.radius, flat_earth=pb.flat_earth)
+def arc_params(pb: Problem, dt: float) -> Params:
+    """The flight constants of :func:`~eclimb.runtime.integrator._rk4` for a problem's arcs:
+    its Earth model and objective, the step ``dt`` [s]; K = 0 (an arc's cost is computed
+    from its fuel and volume afterwards) and the tracking law's fields unused."""
+    return Params(omega_gamma=float(pb.omega_gamma), radius=float(pb.radius), flat_earth=bool(pb.flat_earth), K=0.0,
+                  objective=int(pb.objective), dt=float(dt), omega=math.nan, zeta=math.nan, max_correction=math.nan,
+                  min_altitude=-1e300, max_mach=1e300, mass_min=0.0, t_max=math.inf, fly_transitions=False)
+
+
+def _fly(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, stop_E, stop_gamma, dt: float, t_max: float, n_rec: int):
+    """The lanes of :func:`fly_arcs` through the compiled kernel: (ArcResult, records
+    (L, n_rec, 10) of :data:`~eclimb.runtime.integrator.ARC_RECORD`, rows per lane)."""
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"dt={dt!r} s: expected a positive step")
+    L = np.shape(h)[0]
+    y0 = np.zeros((L, 7))
+    for q, x in enumerate((h, V, gamma, m)):
+        y0[:, q] = x
+    lane = [np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=np.float64), (L,))) for x in (n, pi_a, pi_r)]
+    target = np.full(L, np.nan) if stop_E is None else np.ascontiguousarray(stop_E, dtype=np.float64)
+    if stop_gamma is None:
+        g_E, g = np.empty(0), np.empty((L, 0))
+    else:
+        g_E = np.ascontiguousarray(stop_gamma[0], dtype=np.float64)
+        g = np.ascontiguousarray(np.broadcast_to(stop_gamma[1], (L, g_E.size)), dtype=np.float64)
+    rec = np.empty((L if n_rec else 0, n_rec, len(ARC_RECORD)))
+    out = np.empty((L, len(ARC_COLUMNS)))
+    status = np.empty(L, dtype=np.int8)
+    rows = np.zeros(L, dtype=np.int64)
+    fly_arc_lanes(pb.model, pb.atmosphere, arc_params(pb, dt), float(t_max), y0, *lane, target, g_E, g, rec, out,
+                  status, rows)
+    return ArcResult(*(out[:, c].copy() for c in range(len(ARC_COLUMNS))), status), rec, rows
 
 
 def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_gamma=None, dt: float = 1.0,
              t_max: float = 300.0) -> ArcResult:
-    """Fly constant-load-factor arcs (lanes) until an event.
+    """Fly constant-load-factor arcs (lanes) until an event, with a flight's own steps.
 
     Parameters
     ----------
@@ -123,60 +118,32 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_ga
     ArcResult
         The state where each arc stopped, and the largest |α| and dynamic pressure and
         the range of the load factor along it (at the start of every step and at the end).
+
+    Notes
+    -----
+    Each lane is :func:`~eclimb.runtime.integrator.fly_arc`: RK4 with α held over each
+    step, solved at its start by the flight's warm-started secant
+    (:func:`~eclimb.runtime.integrator.alpha_warm_found`), an energy event landed on by
+    secant steps on the last step's fraction (within 1 mm), a γ event by one partial
+    step. An arc whose α cannot reach n at a step's start stops there (``alpha_limit``).
     """
-    L = h.shape[0]
-    y = np.zeros((3 + 1 + len(_EXTRA), L))
-    y[0], y[1], y[2], y[3] = h, V, gamma, m
-    status = np.full(L, -1, dtype=np.int8)
-    alpha_max, q_max = np.zeros(L), np.zeros(L)
-    n_low, n_high = np.full(L, np.inf), np.full(L, -np.inf)
+    return _fly(pb, h, V, gamma, m, n, pi_a, pi_r, stop_E, stop_gamma, dt, t_max, 0)[0]
 
-    def record(lanes, ok, a, f):
-        alpha_max[lanes] = np.maximum(alpha_max[lanes], np.where(ok, np.abs(a), 0.0))
-        q_max[lanes] = np.maximum(q_max[lanes], f.q)
-        n_low[lanes] = np.minimum(n_low[lanes], np.where(ok, f.load_factor, np.inf))
-        n_high[lanes] = np.maximum(n_high[lanes], np.where(ok, f.load_factor, -np.inf))
 
-    active = np.arange(L)
-    for _ in range(int(np.ceil(t_max / dt))):
-        if active.size == 0:
-            break
-        ya = y[:, active]
-        new, ok, a, f = _step(pb, ya, dt, n[active], pi_a[active], pi_r[active])
-        record(active, ok, a, f)
-        E_old = _energy(pb, ya[0], ya[1])
-        E_new = _energy(pb, new[0], new[1])
-        frac = np.full(active.size, np.nan)
-        if stop_E is not None:
-            target = stop_E[active]
-            hit = (E_new >= target) & (E_old < target)
-            frac = np.where(hit, (target - E_old) / (E_new - E_old), frac)
-        if stop_gamma is not None:
-            d_old = ya[2] - _lane_interp(stop_gamma, active, E_old)
-            d_new = new[2] - _lane_interp(stop_gamma, active, E_new)
-            # through it in either sense: rising after a dive's pull-up, falling after a
-            # climb's push-over (each arc starts on its own side of the branch's angle)
-            hit = ((d_old < 0.0) & (d_new >= 0.0)) | ((d_old > 0.0) & (d_new <= 0.0))
-            frac = np.where(hit & np.isnan(frac), -d_old / (d_new - d_old), frac)
-        done = np.isfinite(frac)
-        if done.any():  # land on the event with one partial step from the last state
-            idx = np.flatnonzero(done)
-            part, ok_p, _, _ = _step(pb, ya[:, idx], dt * frac[idx], n[active[idx]], pi_a[active[idx]],
-                                  pi_r[active[idx]])
-            new[:, idx] = part
-            ok[idx] &= ok_p
-        failed = ~ok
-        ground = ok & (new[0] < 0.0)
-        y[:, active] = np.where(failed[None, :], ya, new)
-        status[active[done & ok]] = 0
-        status[active[failed]] = 1
-        status[active[ground & ~done]] = 3
-        active = active[~(done | failed | ground)]
-    status[active] = 2
-    _, ok, a, f = _rates(pb, y, n, pi_a, pi_r)
-    record(np.arange(L), ok, a, f)
-    E = _energy(pb, y[0], y[1])
-    return ArcResult(y[0], y[1], y[2], y[3], y[4], y[5], y[6], E, alpha_max, q_max, n_low, n_high, status)
+def fly_arc_paths(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_gamma=None, dt: float = 1.0,
+                  max_steps: int = 2000):
+    """:func:`fly_arcs` (with ``t_max = max_steps × dt``), keeping every step.
+
+    Returns
+    -------
+    arc : ArcResult
+    paths : ndarray, shape (L, max_steps + 1, 10)
+        Each lane's rows of :data:`~eclimb.runtime.integrator.ARC_RECORD` (t from the
+        arc's start, the state, E, α) at every step's start and at the end.
+    rows : ndarray of int, shape (L,)
+        The rows of ``paths`` each lane filled.
+    """
+    return _fly(pb, h, V, gamma, m, n, pi_a, pi_r, stop_E, stop_gamma, dt, max_steps * dt, int(max_steps) + 1)
 
 
 def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, trials=(0.003, 0.01, 0.02, 0.04,

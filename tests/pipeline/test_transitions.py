@@ -34,14 +34,22 @@ def f4_dive(atmosphere):
 
 
 def test_level_flight_at_n_1_keeps_the_path_angle(f4_dive):
-    """n = cos γ on a flat Earth: dγ/dt = 0 (a check of the γ equation flown)."""
+    """n = cos γ on a flat Earth: dγ/dt = 0 (a check of the γ equation flown). As in a
+    flight, α is solved for n at each step's start and held over the step: the load
+    factor is n at every step's start, and γ drifts only by what the held α gains as the
+    aircraft accelerates over a step, to first order in the step."""
     pb, _, _, m = f4_dive
-    arc = fly_arcs(pb, np.array([9000.0]), np.array([250.0]), np.array([0.0]), np.array([m]), np.array([1.0]),
-                   np.array([1.0]), np.array([0.0]), t_max=10.0)
-    assert arc.status[0] == 2  # no event asked for: it flies to the time limit
-    assert abs(arc.gamma[0]) < 1e-12
-    assert arc.t[0] == pytest.approx(10.0)
-    assert arc.fuel[0] > 0.0 and arc.m[0] == pytest.approx(m - arc.fuel[0])
+    gamma = {}
+    for dt in (1.0, 0.1):
+        arc = fly_arcs(pb, np.array([9000.0]), np.array([250.0]), np.array([0.0]), np.array([m]), np.array([1.0]),
+                       np.array([1.0]), np.array([0.0]), t_max=10.0, dt=dt)
+        assert arc.status[0] == 2  # no event asked for: it flies to the time limit
+        assert arc.t[0] == pytest.approx(10.0)
+        assert arc.fuel[0] > 0.0 and arc.m[0] == pytest.approx(m - arc.fuel[0])
+        assert arc.n_low[0] == pytest.approx(1.0, abs=1e-12) and arc.n_high[0] == pytest.approx(1.0, abs=1e-12)
+        gamma[dt] = arc.gamma[0]
+    assert 0.0 < gamma[1.0] < np.radians(0.5)  # climbing a little: the lift grows with the speed
+    assert gamma[0.1] == pytest.approx(0.1 * gamma[1.0], rel=0.05)
 
 
 def test_departure_crosses_E_bar_at_V_bar(f4_dive):
