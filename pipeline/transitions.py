@@ -48,8 +48,10 @@ class ArcResult(NamedTuple):
 
 
 def _lane_interp(nodes, lanes, E):
-    """Per-lane linear interpolation in E of node values (clamped at the ends)."""
+    """Per-lane linear interpolation in E of node values (clamped at the ends); E of shape
+    (L,) or (L, k): k energies per lane."""
     energy, values = nodes
+    lanes = np.reshape(lanes, np.shape(lanes) + (1,) * (np.ndim(E) - 1))
     i = np.clip(np.searchsorted(energy, E) - 1, 0, energy.size - 2)
     w = np.clip((E - energy[i]) / (energy[i + 1] - energy[i]), 0.0, 1.0)
     return values[lanes, i] * (1.0 - w) + values[lanes, i + 1] * w
@@ -279,14 +281,16 @@ DIVE_N2 = (1.5, 2.0, 2.5)
 
 
 def _fill(values: np.ndarray) -> np.ndarray:
-    """Fill NaN along the last axis from the nearest valid node (forward, then backward)."""
-    out = values.copy()
-    n = out.shape[-1]
-    for i in range(1, n):
-        out[..., i] = np.where(np.isnan(out[..., i]), out[..., i - 1], out[..., i])
-    for i in range(n - 2, -1, -1):
-        out[..., i] = np.where(np.isnan(out[..., i]), out[..., i + 1], out[..., i])
-    return out
+    """Fill NaN along the last axis from the valid node before (forward), and where there is
+    none, from the first valid node after it; a row with no valid node stays NaN."""
+    n = values.shape[-1]
+    index = np.arange(n)
+    valid = ~np.isnan(values)
+    before = np.maximum.accumulate(np.where(valid, index, -1), axis=-1)
+    after = np.flip(np.minimum.accumulate(np.flip(np.where(valid, index, n), axis=-1), axis=-1), axis=-1)
+    source = np.where(before >= 0, before, after)
+    out = np.take_along_axis(values, np.minimum(source, n - 1), axis=-1)
+    return np.where(source < n, out, np.nan)
 
 
 def _side_nodes(energy, col, Ebar, before: bool):
@@ -307,8 +311,7 @@ def _es_integrals(energy, nodes, lanes, E0, E1, n_sub=64):
     """∫ dE/P, ∫ β dE/P, ∫ Φ dE/P from E0 to E1 along a branch's nodes (lanes)."""
     f = np.linspace(0.0, 1.0, n_sub)
     E = E0[:, None] + (E1 - E0)[:, None] * f[None, :]
-    rate = {k: np.stack([_lane_interp((energy, nodes[k]), lanes, E[:, i]) for i in range(n_sub)], axis=1)
-            for k in ("P", "fuel_flow", "Phi")}
+    rate = {k: _lane_interp((energy, nodes[k]), lanes, E) for k in ("P", "fuel_flow", "Phi")}
     dE = np.diff(E, axis=1)
 
     def trap(y):
