@@ -13,8 +13,11 @@ It also prints the cost of the build's transition stage (every jump flown with e
 transition and the number of arc integrations and RK4 steps.
 
 Each build is timed once (the best of ``--repeat`` runs if given); the cluster's
-start-up is timed separately and is not part of its build time. A full build of the
-ssto takes many minutes on two cores.
+start-up is timed separately and is not part of its build time. After each build it
+prints the peak memory so far (``ru_maxrss``, a high-water mark): of this process (the
+thread pool's builds run in it) and of the largest child process that has ended (the
+local process pool's workers). A full build of the ssto takes a minute or two on two
+cores.
 
     python benchmarks/bench_build.py [--vehicles f4 ssto] [--quick] [--repeat N]
 """
@@ -22,6 +25,8 @@ ssto takes many minutes on two cores.
 from __future__ import annotations
 
 import argparse
+import resource
+import sys
 import time
 
 import numpy as np
@@ -51,6 +56,14 @@ def _same_table(a: xr.Dataset, b: xr.Dataset) -> tuple[bool, str]:
         first = str(exc).strip().splitlines()
         return False, first[0] if first else "differ"
     return True, ""
+
+
+def peak_memory_mb() -> tuple[float, float]:
+    """High-water marks of the resident set size [MB]: this process, and the largest of its
+    children that have ended (ru_maxrss: KiB on Linux, bytes on macOS)."""
+    scale = 1.0 / 2**20 if sys.platform == "darwin" else 1.0 / 2**10
+    return tuple(resource.getrusage(who).ru_maxrss * scale for who in (resource.RUSAGE_SELF,
+                                                                         resource.RUSAGE_CHILDREN))
 
 
 def transition_stage(table: xr.Dataset) -> dict:
@@ -117,8 +130,10 @@ def main(argv=None) -> None:
                 seconds, ds = runs[label]
                 n_e, n_m, n_k = ds.sizes["energy"], ds.sizes["mass"], ds.sizes["K"]
                 points = n_e * n_m * n_k
+                own, child = peak_memory_mb()
                 print(f"{name:<9} {f'{n_e} x {n_m} x {n_k}':>18} {points:>7} {label:<14} "
-                      f"{seconds:>7.2f} s {seconds / points * 1e3:>8.2f} ms", flush=True)
+                      f"{seconds:>7.2f} s {seconds / points * 1e3:>8.2f} ms   peak memory so far: {own:.0f} MB "
+                      f"(this process), {child:.0f} MB (largest ended child)", flush=True)
             stage = transition_stage(runs["processes"][1])
             n = max(stage["transitions"], 1)
             print(f"{name:<9} transition stage, flown again serially from the table: {stage['seconds']:.1f} s for "
