@@ -215,24 +215,29 @@ def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, tri
     best_arc = ArcResult(*(x[lanes * nt + i[lanes]] for x in trial_arc))
     side = np.zeros(lanes.size, dtype=np.int8)
     for it in range(iterations):
-        if lanes.size == 0 or np.all(np.abs(best_f) < tol):
+        # only the lanes still outside the tolerance fly again: the others keep their best,
+        # whatever else shares the call (so a lane's departure does not depend on its task)
+        todo = np.flatnonzero(np.abs(best_f) >= tol)
+        if todo.size == 0:
             break
-        c = (a * fb - b * fa) / (fb - fa)
+        A, FA, B, FB, S = a[todo], fa[todo], b[todo], fb[todo], side[todo]
+        c = (A * FB - B * FA) / (FB - FA)
         # every third step a bisection: the bracket shrinks even where regula falsi stalls
-        c = np.where(np.isfinite(c) & (it % 3 != 2), c, 0.5 * (a + b))
-        fc, arc_c = shoot(c, lanes)
+        c = np.where(np.isfinite(c) & (it % 3 != 2), c, 0.5 * (A + B))
+        fc, arc_c = shoot(c, lanes[todo])
         ok = np.isfinite(fc)
-        fc = np.where(ok, fc, fb)  # an arc that failed: treat as beyond the root
-        better = ok & (np.abs(fc) < np.abs(best_f))
-        best_E = np.where(better, c, best_E)
-        best_f = np.where(better, fc, best_f)
-        best_arc = ArcResult(*(np.where(better, new, old) for new, old in zip(arc_c, best_arc)))
-        same_as_a = np.sign(fc) == np.sign(fa)
-        fb = np.where(same_as_a & (side == 1), 0.5 * fb, fb)
-        fa = np.where(~same_as_a & (side == -1), 0.5 * fa, fa)
-        a, fa = np.where(same_as_a, c, a), np.where(same_as_a, fc, fa)
-        b, fb = np.where(same_as_a, b, c), np.where(same_as_a, fb, fc)
-        side = np.where(same_as_a, 1, -1).astype(np.int8)
+        fc = np.where(ok, fc, FB)  # an arc that failed: treat as beyond the root
+        better = ok & (np.abs(fc) < np.abs(best_f[todo]))
+        won = todo[better]
+        best_E[won], best_f[won] = c[better], fc[better]
+        for kept, new in zip(best_arc, arc_c):
+            kept[won] = new[better]
+        same_as_a = np.sign(fc) == np.sign(FA)
+        FB = np.where(same_as_a & (S == 1), 0.5 * FB, FB)
+        FA = np.where(~same_as_a & (S == -1), 0.5 * FA, FA)
+        a[todo], fa[todo] = np.where(same_as_a, c, A), np.where(same_as_a, fc, FA)
+        b[todo], fb[todo] = np.where(same_as_a, B, c), np.where(same_as_a, FB, fc)
+        side[todo] = np.where(same_as_a, 1, -1)
     E_d = np.full(L, np.nan)
     E_d[lanes] = best_E
     status = np.where(found, 0, 1).astype(np.int8)
