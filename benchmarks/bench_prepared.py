@@ -38,9 +38,9 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
 
     import eclimb
-    from eclimb.runtime import scalar
+    from eclimb.runtime import jit
 
-    print(f"eclimb {eclimb.__version__}, numba {'on' if scalar.JIT_ENABLED else 'OFF (plain Python)'}; load average "
+    print(f"eclimb {eclimb.__version__}, numba {'on' if jit.JIT_ENABLED else 'OFF (plain Python)'}; load average "
           f"{os.getloadavg()[0]:.2f} before the run; median of {args.repeat} calls after the first [ms]")
     print(f"{'mission':<8} {'way':<16} {'first':>9} {'median':>9} {'vs prepared':>12}")
     print("-" * 58)
