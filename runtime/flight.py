@@ -393,7 +393,7 @@ def _climb(guide, model, atm, p, y0, E_stop, zoom, search=None):
         if search is not None and phase == 0:
             slot, Ebar, kind, row = next_jump(guide, y[3], passed)
             if slot >= 0 and row[PAIR_OK] > 0.5 and not (searched >> slot) & 1:
-                E_pre = row[PAIR_DEP] + _DEPARTURE_OFFSETS[0] * (Ebar - row[PAIR_DEP]) - 1.0
+                E_pre = row[PAIR_DEP] + (_DEPARTURE_OFFSETS[0] - 0.05) * (Ebar - row[PAIR_DEP])  # margin: the mass falls
                 if energy_of(y[0], y[1], p.radius, p.flat_earth) < E_pre < E_stop:
                     E_seg = E_pre
                 else:
@@ -441,7 +441,7 @@ def _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom):
 
     def fly(f, n1):
         nonlocal best, tried
-        if not (n1 < 1.0 if kind != 2 else n1 > 1.0):
+        if not (n1 < 1.0 if kind != 2 else n1 > 1.0) or not start[8] < dep0 + f * span < Ebar:
             return
         pairs = guide.pairs.copy()
         pairs[slot, :, PAIR_DEP] = dep0 + f * span
@@ -450,7 +450,8 @@ def _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom):
         n, reason, phase, passed, _, o, _ = fly_segment(g, model, atm.table, p, start[1:8].copy(), start[0], 0,
                                                         int(start[16]), -1, start[9], E_common, zoom, trial, 0)
         tried += 1
-        if reason == 0 and phase == 0 and (passed >> slot) & 1 and (best is None or trial[n - 1, 7] < best[0]):
+        flew = np.any(trial[:n, _REC.index("phase")] == PHASES.index("rejoin"))  # not tracked through
+        if reason == 0 and phase == 0 and flew and (passed >> slot) & 1 and (best is None or trial[n - 1, 7] < best[0]):
             best = (trial[n - 1, 7], g, trial[:n].copy(), f, n1, o)
 
     for f in _DEPARTURE_OFFSETS:
