@@ -75,7 +75,7 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0, *,
                    zeta=FlightSettings.DEFAULTS["zeta"],
                    max_correction=math.radians(FlightSettings.DEFAULTS["max_correction_deg"]), min_altitude=-1e300,
                    max_mach=1e300, mass_min=float(v.mass_range[0]), t_max=FlightSettings.DEFAULTS["t_max"],
-                   fly_transitions=True)
+                   fly_transitions=True, smoothing=FlightSettings.DEFAULTS["smoothing_m"])
         for j, m in enumerate(masses):
             col = table["jump_E"].values[:, j, k]
             order = np.argsort(np.where(np.isfinite(col), col, np.inf))

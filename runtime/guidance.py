@@ -574,7 +574,9 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
                         phase = 2
                         dV_rejoin = dV
                         n_hold = n_rejoin
-                    if phase == 2 and dV > _REJOIN_REAIM * dV_rejoin:
+                    if phase == 2 and (n_rejoin < 1.0 if dive else n_rejoin > 1.0):
+                        phase = 0  # the branch needs no more pull-up (push-over): the tracking law joins it
+                    elif phase == 2 and dV > _REJOIN_REAIM * dV_rejoin:
                         n_hold = n_rejoin  # re-aimed while far from the branch, then held (0/0 there)
         # the guidance of the phase
         n_cmd = 1.0

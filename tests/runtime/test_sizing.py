@@ -241,7 +241,7 @@ SIZING_TEXT = Path(load_sizing("ssto").source).read_text()
 
 
 @pytest.mark.parametrize("edit, fragment", [
-    (("structure_fraction = { value = 0.1526,", "structure_fraction = { value = 1.2,"),
+    (("structure_fraction = { value = 0.1528,", "structure_fraction = { value = 1.2,"),
      "field 'empty_mass.structure_fraction'; got 1.2, expected a fraction below 1"),
     (('propellant_volume = { value = 22.0, units = "kg/m^3"', 'propellant_volume = { value = 22.0, units = "kg"'),
      "field 'empty_mass.propellant_volume.units': unknown or wrong unit; got 'kg', expected a density unit"),
@@ -258,7 +258,7 @@ SIZING_TEXT = Path(load_sizing("ssto").source).read_text()
     (('format_version = 1', 'format_version = 1.0'), "field 'format_version'; got 1.0, expected 1"),
     (('format_version = 1', 'format_version = 2'), "field 'format_version'; got 2, expected 1"),
     (('fixed = { value = 0.0,', 'fixed = { value = false,'), "field 'empty_mass.fixed.value'; got False, expected a number"),
-    (('structure_fraction = { value = 0.1526,', 'structure_fraction = { value = true,'),
+    (('structure_fraction = { value = 0.1528,', 'structure_fraction = { value = true,'),
      "field 'empty_mass.structure_fraction.value'; got True, expected a number"),
     (('mass = { value = 11340.0,', 'mass = { value = true,'), "field 'reference_payload.mass.value'; got True, expected a number"),
     (('format_version = 1', 'format_version = 1\nformat_version = 1'), "not a valid TOML sizing file (Cannot overwrite"),
@@ -318,7 +318,7 @@ def test_cli_close_sweeps_K(tmp_path, capsys):
 
 def test_cli_close_that_never_closes_exits_1(tmp_path, capsys):
     path = tmp_path / "heavy.sizing.toml"
-    path.write_text(SIZING_TEXT.replace("structure_fraction = { value = 0.1526,", "structure_fraction = { value = 0.4,"))
+    path.write_text(SIZING_TEXT.replace("structure_fraction = { value = 0.1528,", "structure_fraction = { value = 0.4,"))
     assert cli.main(["close", "ssto", "--K", "0:20:3", "--sizing", str(path)]) == 1
     out = capsys.readouterr().out
     assert out.count("does_not_close (fuel fraction >= 1 - empty fraction)") == 3
