@@ -608,15 +608,14 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
         else:
             # where the table's path runs on the ground, keep a little above it: a tracking
             # law undershoots its reference by a metre or so
-            h_ref = max(gd[0], _GROUND_CLEARANCE)
+            h_star, slope = gd[0], gd[1]
+            if p.smoothing > 0.0:
+                h_star, slope = smoothed_branch(g, E, m, passed, p.smoothing, gd[0], gd[1], gd_branch)
+            h_ref = max(h_star, _GROUND_CLEARANCE)
             if p.min_altitude > -1e30:
                 h_ref = max(h_ref, p.min_altitude)
             if p.max_mach < 1e30:
                 h_ref = max(h_ref, _mach_floor_altitude(atm, E, p.max_mach, p.radius, p.flat_earth))
-            slope = gd[1]
-            if p.smoothing > 0.0:
-                h_s, slope = smoothed_branch(g, E, m, passed, p.smoothing, gd[0], gd[1], gd_branch)
-                h_ref = max(h_ref - gd[0] + h_s, _GROUND_CLEARANCE)
             s = slope * Edot / V
             s = min(max(s, -1.0), 1.0)
             gamma_ref = math.asin(s)
