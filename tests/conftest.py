@@ -26,6 +26,18 @@ def f4():
 
 
 @pytest.fixture(scope="session")
+def gd_f4():
+    """The F-4's shipped table ready to fly (modules may define their own)."""
+    return eclimb.Guidance("f4")
+
+
+@pytest.fixture(scope="session")
+def gd_ssto():
+    """The ssto's shipped table ready to fly (modules may define their own)."""
+    return eclimb.Guidance("ssto")
+
+
+@pytest.fixture(scope="session")
 def reference_data():
     assert REFERENCE_DATA.is_dir(), f"the reference data is missing from the checkout ({REFERENCE_DATA})"
     return REFERENCE_DATA

@@ -31,16 +31,6 @@ OPTIMA = json.loads((Path(__file__).parents[1] / "data" / "f4_min_time_optima.js
 END_TOLERANCES = (50.0, 2.0, 0.5)
 
 
-@pytest.fixture(scope="module")
-def gd_f4():
-    return eclimb.Guidance("f4")
-
-
-@pytest.fixture(scope="module")
-def gd_ssto():
-    return eclimb.Guidance("ssto")
-
-
 def _arrives(a):
     dh, dV, dg = END_TOLERANCES
     assert a["status"] == "ok", a["status"]
