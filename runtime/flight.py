@@ -470,7 +470,7 @@ def _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom):
         (k - 1 + o if o >= 0 else -1)
 
 
-def _zoom_parameters(mission: Mission, atm, s: FlightSettings, pull: float, alpha_cap_deg: float,
+def _zoom_parameters(mission: Mission, s: FlightSettings, pull: float, alpha_cap_deg: float,
                      level: float) -> np.ndarray:
     """The terminal manoeuvre's parameter array of :func:`~eclimb.runtime.guidance.fly_segment`."""
     zoom = np.zeros(ZOOM_SIZE)
@@ -591,9 +591,9 @@ def _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot):
     best = None  # (rank, cost, rows, i, o, candidate)
     guess = None
     for pull, cap, level in cands:
-        zoom = _zoom_parameters(mission, atm, s, s["zoom_pull"] * pull, s["zoom_alpha_cap_deg"] + cap,
+        zoom = _zoom_parameters(mission, s, s["zoom_pull"] * pull, s["zoom_alpha_cap_deg"] + cap,
                                 s["zoom_level"] + level)
-        E_z, x, slope = _zoom_start(lambda E: shoot(zoom, E)[0], E_lo, E_hi, dE, guess)
+        E_z, _, slope = _zoom_start(lambda E: shoot(zoom, E)[0], E_lo, E_hi, dE, guess)
         if E_z is None:
             continue
         if guess is None and math.isfinite(slope):

@@ -51,16 +51,6 @@ def _rel(a, b):
 
 
 @pytest.fixture(scope="module")
-def gd_f4():
-    return eclimb.Guidance("f4")
-
-
-@pytest.fixture(scope="module")
-def gd_ssto():
-    return eclimb.Guidance("ssto")
-
-
-@pytest.fixture(scope="module")
 def mission_f4():
     return eclimb.default_mission("f4")
 

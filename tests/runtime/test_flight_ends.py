@@ -16,11 +16,6 @@ from eclimb.runtime import flight
 from eclimb.runtime.mission import End
 
 
-@pytest.fixture(scope="module")
-def gd_f4():
-    return eclimb.Guidance("f4")
-
-
 def _start(mission, end=None, **changes):
     """``mission`` with these start fields (and ``end``), changed at once."""
     return mission.replace(start=dataclasses.replace(mission.start, **changes), end=end or mission.end)

@@ -18,8 +18,8 @@ TARGETS = [15000.0, 20000.0]
 
 
 @pytest.fixture(scope="module")
-def gd():
-    return eclimb.Guidance("f4")
+def gd(gd_f4):
+    return gd_f4
 
 
 @pytest.fixture(scope="module")
