@@ -16,7 +16,7 @@ from eclimb.runtime.atmosphere import Atmosphere
 from eclimb.runtime.constants import EARTH_RADIUS, G_STANDARD
 from eclimb.runtime.eom import OBJECTIVES
 from eclimb.runtime.flight import FlightSettings, _climb
-from eclimb.runtime.guidance import STOP_REASONS, ZOOM_SIZE, Params, guide_at
+from eclimb.runtime.guidance import END, R_COST, ZOOM_SIZE, Params, guide_at
 from eclimb.runtime.guide import resolve_guide
 from eclimb.runtime.schema import CHOICE_VARIABLES
 from eclimb.runtime.table_vehicle import check_vehicle_sha256, table_vehicle
@@ -68,6 +68,7 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0, *,
     out = {name: np.full(shape, np.nan) for name in CHOICE_VARIABLES}
     energy, masses, Ks = table["energy"].values, table["mass"].values, table["K"].values
     gd = np.zeros(9)
+    fixed = FlightSettings(search=False)  # the table's departures: what it stores is compared
     for k, K in enumerate(Ks):
         guide = resolve_guide(table, float(K), None, "table")
         p = Params(omega_gamma=float(table.attrs["omega_gamma"]), radius=EARTH_RADIUS, flat_earth=flat, K=float(K),
@@ -102,8 +103,8 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0, *,
                 costs = []
                 for fly_pair in (False, True):
                     q = p._replace(fly_transitions=fly_pair)
-                    rec, n, reason, _, _, _ = _climb(guide, v.model, atm, q, y0, E1, np.zeros(ZOOM_SIZE))
-                    costs.append(rec[n - 1, 7] if STOP_REASONS[reason] == "end" else np.nan)
+                    rec, n, reason, _, _, _ = _climb(guide, v.model, atm, q, y0, E1, np.zeros(ZOOM_SIZE), fixed)
+                    costs.append(rec[n - 1, R_COST] if reason == END else np.nan)
                 out["track_cost"][s, j, k], out["pair_cost"][s, j, k] = costs
                 out["choice_E0"][s, j, k], out["choice_E1"][s, j, k] = E0, E1
     return out

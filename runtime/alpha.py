@@ -16,7 +16,7 @@ from .atmosphere import AtmosphereTable, atmosphere_s
 from .earth import gravity_s
 from .jit import kernel
 from .propulsion import airbreather_s, rocket_s
-from .vehicle_model import VehicleModel
+from .vehicle_model import AIRBREATHER_CAPTURE_AREA, VehicleModel
 
 __all__ = [
     "ALPHA_SCAN_STEP",
@@ -64,7 +64,10 @@ def normal_force_terms_s(model: VehicleModel, atm_table: AtmosphereTable, h: flo
     mach = V / sound
     q_s = 0.5 * density * V * V * model.area
     t_a0 = pi_a * airbreather_s(model, mach, V, h, model.alpha_min, temperature, pressure, density, sound)[0]
-    t_a1 = pi_a * airbreather_s(model, mach, V, h, model.alpha_max, temperature, pressure, density, sound)[0]
+    if model.ab_model == AIRBREATHER_CAPTURE_AREA and model.ab_alpha_coefficient != 0.0:
+        t_a1 = pi_a * airbreather_s(model, mach, V, h, model.alpha_max, temperature, pressure, density, sound)[0]
+    else:  # the thrust does not depend on α
+        t_a1 = t_a0
     t_r = pi_r * rocket_s(model, pressure)[0]
     return mach, q_s, t_a0, t_a1, t_r
 

@@ -21,9 +21,11 @@ import xarray as xr
 from .constants import EARTH_RADIUS
 from .eom import OBJECTIVES
 from .errors import MissionError, TableError, show_value
-from .guidance import (PAIR_DEP, PAIR_N1, PAIR_OK, PHASES, STOP_REASONS, ZOOM_ALPHA_CAP, ZOOM_GAMMA, ZOOM_H, ZOOM_LEVEL,
-                       ZOOM_PULL, ZOOM_REAIM, ZOOM_SIZE, Guide, Params, energy_of, energy_state_prediction, fly_segment,
-                       guide_at, jump_at, next_jump)
+from .guidance import (BRANCH, BUFFER_FULL, DEPARTURE, END, PAIR_DEP, PAIR_N1, PAIR_OK, PHASES, R_ALPHA, R_COST, R_E, R_FLYING,
+                       R_GAMMA, R_H, R_M, R_PASSED, R_PHASE, R_T, R_V, R_VOLUME, RECORD_COLUMNS, REJOIN, STATE,
+                       STOP_REASONS, TERMINAL, ZOOM_ALPHA_CAP, ZOOM_GAMMA, ZOOM_H, ZOOM_LEVEL, ZOOM_PULL, ZOOM_REAIM,
+                       ZOOM_SIZE, Guide, Params, energy_of, energy_state_prediction, fly_segment, guide_at, jump_at,
+                       next_jump)
 from .guide import Guidance, _pair_index
 from .mission import Mission, default_mission, load_mission
 from .prepared import _guidance
@@ -52,10 +54,6 @@ TRAJECTORY_VARIABLES = {
     "cost": ("kg", "cost: fuel + K x volume (s for the time objective)"),
 }
 
-#: Columns of the kernel's records.
-_REC = ("t", "h", "V", "gamma", "m", "range", "fuel_volume_used", "cost", "E", "alpha", "pi_a", "pi_r", "n", "q",
-        "phase", "out_of_table", "passed", "mach", "flying")
-
 TRANSITION_MODES = ("auto", "table", "track")
 
 #: Rows of a flight's record buffer at first (it doubles when full).
@@ -80,8 +78,16 @@ _DEPARTURE_COMMON = 1.5
 #: level (added); the first is the settings' own.
 _ZOOM_CANDIDATES = ((1.0, 0.0, 0.0), (1.0, -1.0, 0.0), (0.75, 0.0, 0.0), (1.0, 0.0, 0.3))
 
+#: A terminal candidate's trial is abandoned where its cost passes the cheapest manoeuvre
+#: met so far by this fraction of that manoeuvre's own cost (from its start to the end):
+#: another start energy may still make it cheaper, a manoeuvre that costly cannot be. [1]
+_ZOOM_BOUND_MARGIN = 0.5
+
 #: Step of the scan for the zoom's start energy, as a fraction of the end energy. [1]
 _ZOOM_SCAN_STEP = 0.03
+
+#: A target point is met within these: altitude [m], speed [m s-1], path angle [rad].
+_END_TOLERANCES = (50.0, 2.0, math.radians(0.5))
 
 #: How far from an energy or orbit end's energy a flight may stop and be "ok" (the last
 #: step lands on it within a millimetre or so); farther is "end_missed". [m]
@@ -110,12 +116,14 @@ class FlightSettings(dict):
     ``search`` (True or False): choose each transition's departure and the terminal
     manoeuvre at run time from the aircraft's own state (a few candidates flown, the
     cheapest kept; the result's ``departure`` and ``terminal`` say what was chosen), or
-    fly the fixed laws (the table's departure; the settings' zoom), the fastest.
+    fly the fixed laws (the table's departure; the settings' zoom), the fastest;
+    ``search_dt`` [s] the step of the searches' trial flights where it is coarser than
+    ``dt`` (the candidate chosen is flown again at ``dt``; the zoom's start re-solved).
     """
 
     DEFAULTS = {"dt": 0.0, "omega": 0.15, "zeta": 0.8, "max_correction_deg": 10.0, "t_max": 20000.0,
                 "smoothing_m": 500.0, "zoom_pull": 2.0, "zoom_alpha_cap_deg": 4.0, "zoom_level": -0.3,
-                "zoom_reaim": 0.01, "zoom_start": 0.75, "zoom_above": 0.05, "search": True}
+                "zoom_reaim": 0.01, "zoom_start": 0.75, "zoom_above": 0.05, "search": True, "search_dt": 1.0}
 
     #: Settings that are switches (True or False); the others are numbers.
     SWITCHES = ("search",)
@@ -338,7 +346,7 @@ def _params(table, mission, vehicle, s) -> Params:
 
 def _record(job: _Job) -> tuple:
     """Fly a prepared flight: (records, status, first row outside the table or −1, E_end,
-    the energy-state prediction (time, fuel, cost, ok)).
+    the energy-state prediction (time, fuel, cost, ok), what was flown and why).
     Only compiled kernels run here for long (they release the GIL: batches use threads)."""
     mission, p, s = job.mission, job.params, job.settings
     model, atm, guide = job.vehicle.model, job.guidance.atmosphere, job.guide
@@ -349,48 +357,61 @@ def _record(job: _Job) -> tuple:
     point = end.kind == "point"
     # a target point's climb goes on above the end energy: the zoom to it may start there
     E_climb = min(E_end + s["zoom_above"] * E_end, float(guide.energy[-1])) if point else E_end
-    search = s if s["search"] else None
     zoom_choice = None
-    rec, k, reason, oot, guide, choices = _climb(guide, model, atm, p, y0, E_climb, np.zeros(ZOOM_SIZE), search)
+    rec, k, reason, oot, guide, choices = _climb(guide, model, atm, p, y0, E_climb, np.zeros(ZOOM_SIZE), s)
     status = STOP_REASONS[reason]
-    if point and (status == "end" or np.max(rec[:k, 8]) >= E_end):
+    if point and (reason == END or np.max(rec[:k, R_E]) >= E_end):
         rec, k, reason, oot, zoom_choice = _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot)
         status = STOP_REASONS[reason] if reason >= 0 else "terminal_unreachable"
     rec = rec[:k]
-    es = energy_state_prediction(guide, float(rec[0, 8]), float(rec[-1, 8]), float(rec[0, 4]), 500)
+    es = energy_state_prediction(guide, float(rec[0, R_E]), float(rec[-1, R_E]), float(rec[0, R_M]), 500)
     flown = {"search": bool(s["search"]), "departures": choices, "terminal": zoom_choice,
-             "rejoin_dh": _rejoin_offsets(guide, model, atm, p, rec)}
+             "rejoin_dh": _rejoin_offsets(guide, rec)}
     return rec, ("ok" if status == "end" else status), oot, E_end, es, flown
 
 
-def _rejoin_offsets(guide, model, atm, p, rec) -> list:
+def _rejoin_offsets(guide, rec) -> list:
     """h − h* of the joined branch where each flown transition's rejoin ends (the first
     row tracked after it). [m]"""
-    phase = rec[:, _REC.index("phase")]
-    ends = np.flatnonzero((phase[1:] == 0) & (phase[:-1] == 2)) + 1
+    phase = rec[:, R_PHASE]
+    ends = np.flatnonzero((phase[1:] == BRANCH) & (phase[:-1] == REJOIN)) + 1
     gd = np.zeros(9)
     out = []
     for i in ends:
         r = rec[i]
-        if guide_at(guide, r[8], r[4], int(r[16]), gd):
-            out.append(float(r[1] - gd[0]))
+        if guide_at(guide, r[R_E], r[R_M], int(r[R_PASSED]), gd):
+            out.append(float(r[R_H] - gd[0]))
     return out
 
 
-def _climb(guide, model, atm, p, y0, E_stop, zoom, search=None):
+def _fly_from(guide, model, atm, p, row, phase, E_stop, zoom, out, k0=0):
+    """:func:`~eclimb.runtime.guidance.fly_segment` from a record row (its state, time,
+    passed jumps, slot flown and α) in ``phase``, writing from row k0 of ``out``."""
+    flying = int(row[R_FLYING]) if phase == int(row[R_PHASE]) and phase in (DEPARTURE, REJOIN) else -1
+    return fly_segment(guide, model, atm.table, p, row[STATE].copy(), row[R_T], phase, int(row[R_PASSED]), flying,
+                       row[R_ALPHA], E_stop, zoom, out, k0)
+
+
+def _search_params(p: Params, s: "FlightSettings") -> Params:
+    """The Params of a run-time search's trial flights: the step ``search_dt`` where it
+    is coarser than the flight's own (the candidate chosen is flown again at that)."""
+    return p._replace(dt=max(p.dt, float(s["search_dt"])))
+
+
+def _climb(guide, model, atm, p, y0, E_stop, zoom, s):
     """Fly from the start to E_stop, growing the record buffer as the flight needs.
 
-    With ``search`` (:class:`FlightSettings`), each transition's departure is chosen from
-    the aircraft's own state (:func:`_choose_departure`) before it is flown. Returns
-    (records, rows, reason, first row outside the table, the guide flown at the end,
-    the departures chosen)."""
-    rec = np.empty((_BUFFER_ROWS, len(_REC)))
-    k, y, t, phase, passed, flying, alpha, oot = 0, y0, 0.0, 0, 0, -1, 0.0, -1
+    With ``s["search"]``, each transition's departure is chosen from the aircraft's own
+    state (:func:`_choose_departure`) before it is flown. Returns (records, rows,
+    reason, first row outside the table, the guide flown at the end, the departures
+    chosen)."""
+    rec = np.empty((_BUFFER_ROWS, len(RECORD_COLUMNS)))
+    k, y, t, phase, passed, flying, alpha, oot = 0, y0, 0.0, BRANCH, 0, -1, 0.0, -1
     searched = 0  # bit mask of the jump slots whose departure was chosen
     choices = []
     while True:
         E_seg, slot = E_stop, -1
-        if search is not None and phase == 0:
+        if s["search"] and phase == BRANCH:
             slot, Ebar, kind, row = next_jump(guide, y[3], passed)
             if slot >= 0 and row[PAIR_OK] > 0.5 and not (searched >> slot) & 1:
                 E_pre = row[PAIR_DEP] + (_DEPARTURE_OFFSETS[0] - 0.05) * (Ebar - row[PAIR_DEP])  # margin: the mass falls
@@ -404,70 +425,85 @@ def _climb(guide, model, atm, p, y0, E_stop, zoom, search=None):
                                                                  flying, alpha, E_seg, zoom, rec, k)
         if o >= 0 and oot < 0:
             oot = o
-        if STOP_REASONS[reason] == "buffer_full":
+        if reason == BUFFER_FULL:
             # go on from the last row written (the state before the step not taken)
             rec = np.concatenate([rec, np.empty_like(rec)])
-        elif slot >= 0 and reason == 0:
+        elif slot >= 0 and reason == END:
             searched |= 1 << slot
-            rec, k, guide, choice, o = _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom)
+            rec, k, guide, choice, o = _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom, s)
             if o >= 0 and oot < 0:
                 oot = o
             if choice is not None:
                 choices.append(choice)
-                if rec[k - 1, 8] >= E_stop - 1e-6:  # the chosen transition's rows reach the end
-                    return rec, k, 0, oot, guide, choices
+                if rec[k - 1, R_E] >= E_stop - 1e-6:  # the chosen transition's rows reach the end
+                    return rec, k, END, oot, guide, choices
         else:
             return rec, k, reason, oot, guide, choices
         k -= 1
-        y, t, alpha = rec[k, 1:8].copy(), rec[k, 0], rec[k, 9]
-        phase, passed, flying = int(rec[k, 14]), int(rec[k, 16]), int(rec[k, 18])
+        y, t, alpha = rec[k, STATE].copy(), rec[k, R_T], rec[k, R_ALPHA]
+        phase, passed, flying = int(rec[k, R_PHASE]), int(rec[k, R_PASSED]), int(rec[k, R_FLYING])
 
 
-def _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom):
+def _choose_departure(guide, model, atm, p, rec, k, slot, E_stop, zoom, s):
     """The transition of jump ``slot`` flown from the aircraft's state at row k − 1: the
     departure energies :data:`_DEPARTURE_OFFSETS` around the table's with its n1, then
     the first-arc load factors :data:`_DEPARTURE_N1` around it at the best of those, each
-    flown to a common energy past the rejoin; the cheapest there (cost, back on the
-    branch) is kept. Returns (records, rows, the guide with the chosen departure, what was
-    chosen or None where no candidate rejoined, the first row outside the table or −1)."""
+    flown to a common energy past the rejoin at the searches' step
+    (:func:`_search_params`); the cheapest there (cost, back on the branch) is kept and
+    flown again at the flight's step. A candidate is abandoned where its cost passes the
+    cheapest's (``cost_bound``: it cannot be cheaper at the common energy). Returns
+    (records, rows, the guide with the chosen departure, what was chosen or None where no
+    candidate rejoined, the first row outside the table or −1)."""
     start = rec[k - 1]
-    Ebar, kind, row = jump_at(guide, slot, start[4])
+    Ebar, kind, row = jump_at(guide, slot, start[R_M])
     dep0, n1_0 = row[PAIR_DEP], row[PAIR_N1]
     span = Ebar - dep0
     E_common = min(Ebar + _DEPARTURE_COMMON * span, E_stop)
-    trial = np.empty((_BUFFER_ROWS, len(_REC)))
-    best = None
+    trial = np.empty((_BUFFER_ROWS, len(RECORD_COLUMNS)))
+    p_try = _search_params(p, s)
+    best = None  # (cost, guide, f, n1, its rows and first row outside the table where flown at p's step)
     tried = 0
 
-    def fly(f, n1):
-        nonlocal best, tried
-        if not (n1 < 1.0 if kind != 2 else n1 > 1.0) or not start[8] < dep0 + f * span < Ebar:
-            return
+    def with_departure(f, n1):
         pairs = guide.pairs.copy()
         pairs[slot, :, PAIR_DEP] = dep0 + f * span
         pairs[slot, :, PAIR_N1] = n1
-        g = guide._replace(pairs=pairs)
-        n, reason, phase, passed, _, o, _ = fly_segment(g, model, atm.table, p, start[1:8].copy(), start[0], 0,
-                                                        int(start[16]), -1, start[9], E_common, zoom, trial, 0)
+        return guide._replace(pairs=pairs)
+
+    def fly(g, q):
+        """Rows, and whether they flew the transition (not tracked through) back to the branch."""
+        n, reason, phase, passed, _, o, _ = _fly_from(g, model, atm, q, start, BRANCH, E_common, zoom, trial)
+        flew = np.any(trial[:n, R_PHASE] == REJOIN)
+        return n, o, reason == END and phase == BRANCH and flew and bool((passed >> slot) & 1)
+
+    def candidate(f, n1):
+        nonlocal best, tried
+        if not (n1 < 1.0 if kind != 2 else n1 > 1.0) or not start[R_E] < dep0 + f * span < Ebar:
+            return
+        g = with_departure(f, n1)
+        n, o, ok = fly(g, p_try if best is None else p_try._replace(cost_max=best[0]))
         tried += 1
-        flew = np.any(trial[:n, _REC.index("phase")] == PHASES.index("rejoin"))  # not tracked through
-        if reason == 0 and phase == 0 and flew and (passed >> slot) & 1 and (best is None or trial[n - 1, 7] < best[0]):
-            best = (trial[n - 1, 7], g, trial[:n].copy(), f, n1, o)
+        if ok and (best is None or trial[n - 1, R_COST] < best[0]):
+            best = (trial[n - 1, R_COST], g, f, n1, (trial[:n].copy(), o) if p_try.dt == p.dt else None)
 
     for f in _DEPARTURE_OFFSETS:
-        fly(f, n1_0)
-    f_best = best[3] if best is not None else 0.0
+        candidate(f, n1_0)
+    f_best = best[2] if best is not None else 0.0
     for dn in _DEPARTURE_N1:
-        fly(f_best, n1_0 + (dn if kind != 2 else -dn))
+        candidate(f_best, n1_0 + (dn if kind != 2 else -dn))
     if best is None:
         return rec, k, guide, None, -1
-    _, g, rows, f, n1, o = best
-    if k - 1 + rows.shape[0] > rec.shape[0]:
-        rec = np.concatenate([rec, np.empty((rows.shape[0], rec.shape[1]))])
-    rec[k - 1:k - 1 + rows.shape[0]] = rows
-    return rec, k - 1 + rows.shape[0], g, {"slot": slot, "depart_E": dep0 + f * span, "n1": n1,
-                                          "table_depart_E": dep0, "table_n1": n1_0, "tried": tried}, \
-        (k - 1 + o if o >= 0 else -1)
+    _, g, f, n1, flown = best
+    if flown is None:  # the chosen, at the flight's own step
+        n, o, _ = fly(g, p)
+        flown = trial[:n], o
+    rows, o = flown
+    n = rows.shape[0]
+    if k - 1 + n > rec.shape[0]:
+        rec = np.concatenate([rec, np.empty((n, rec.shape[1]))])
+    rec[k - 1:k - 1 + n] = rows
+    return rec, k - 1 + n, g, {"slot": slot, "depart_E": dep0 + f * span, "n1": n1, "table_depart_E": dep0,
+                               "table_n1": n1_0, "tried": tried}, (k - 1 + o if o >= 0 else -1)
 
 
 def _zoom_parameters(mission: Mission, s: FlightSettings, pull: float, alpha_cap_deg: float,
@@ -546,6 +582,13 @@ def _zoom_start(miss, E_lo: float, E_hi: float, dE: float, guess: tuple | None):
     return E, x, (slope if slope > 0.0 else math.nan)
 
 
+def _meets_end(row: np.ndarray, mission: Mission, target_V: float) -> bool:
+    """Whether a record row is at the target point within :data:`_END_TOLERANCES`."""
+    dh, dV, dgamma = _END_TOLERANCES
+    return (abs(row[R_H] - mission.end.altitude_m) <= dh and abs(row[R_V] - target_V) <= dV
+            and abs(row[R_GAMMA] - math.radians(mission.end.flight_path_angle_deg or 0.0)) <= dgamma)
+
+
 def _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot):
     """The terminal manoeuvre to a target point (docs/method.md, the terminal manoeuvre):
     leave the path at the energy E_z, pull up at a load factor with the angle of attack
@@ -556,79 +599,96 @@ def _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot):
     from the recorded row below E_z to E_z exactly, then flies the manoeuvre. With
     ``search``, the pull-up's load factor, α cap and push-over level are chosen among a
     few (:data:`_ZOOM_CANDIDATES`, each with its own E_z) by the cost at the end, among
-    those that meet the end's tolerances. Returns (records, rows, reason, first row
-    outside the table, what was chosen)."""
+    those that meet the end's tolerances; a candidate's trial that costs more than the
+    cheapest met so far by :data:`_ZOOM_BOUND_MARGIN` of that one's manoeuvre is
+    abandoned (``cost_bound``), and the candidate with it. The
+    trials fly at the searches' step (:func:`_search_params`); the manoeuvre chosen is
+    solved again at the flight's own step from its E_z there. Returns (records, rows,
+    reason, first row outside the table, what was chosen)."""
     target_V = mission.end_speed(atm)
-    E_rows = rec[:k, 8]
+    E_rows = rec[:k, R_E]
     E_lo = max(E_rows[0], s["zoom_start"] * E_end)
     E_hi = float(np.max(E_rows))
     if not E_hi > E_lo:
         return rec, k, -1, oot, None
-    trial = np.empty((_BUFFER_ROWS, len(_REC)))
+    trial = np.empty((_BUFFER_ROWS, len(RECORD_COLUMNS)))
 
-    def shoot(zoom, E_z):
+    def shoot(q, zoom, E_z, kept):
+        """The arrival speed's miss of the manoeuvre from E_z (NaN where it did not end);
+        ``kept`` holds the rows of the least miss so far (row i of ``rec`` their first)."""
         below = np.flatnonzero(E_rows <= E_z)  # E is not monotonic through a transition
         i = int(below[-1]) if below.size else 0
         row = rec[i]
-        if row[8] >= E_z:  # the row itself is the start
+        if row[R_E] >= E_z:  # the row itself is the start
             trial[0] = row
-            n0, passed, alpha, o1 = 1, int(row[16]), row[9], -1
+            n0, o1 = 1, -1
         else:
-            n0, reason, phase, passed, alpha, o1, _ = fly_segment(
-                guide, model, atm.table, p, row[1:8].copy(), row[0], int(row[14]), int(row[16]), int(row[18]),
-                row[9], E_z, zoom, trial, 0)
-            if reason != 0:
-                return math.nan, i, 0, -1
-        last = trial[n0 - 1]
-        n1, reason, _, _, _, o2, _ = fly_segment(guide, model, atm.table, p, last[1:8].copy(), last[0], 3, passed,
-                                                 -1, alpha, math.inf, zoom, trial, n0 - 1)
-        if reason != 0:
-            return math.nan, i, 0, -1
-        return trial[n1 - 1, 2] - target_V, i, n1, (o1 if o1 >= 0 else o2)
+            n0, reason, _, _, _, o1, _ = _fly_from(guide, model, atm, q, row, int(row[R_PHASE]), E_z, zoom, trial)
+            if reason != END:
+                return math.nan
+        n, reason, _, _, _, o2, _ = _fly_from(guide, model, atm, q, trial[n0 - 1], TERMINAL, math.inf, zoom, trial,
+                                              n0 - 1)
+        if reason != END:
+            return math.nan
+        miss = trial[n - 1, R_V] - target_V
+        if abs(miss) < kept["miss"]:
+            kept.update(miss=abs(miss), rows=trial[:n].copy(), i=i, o=(o1 if o1 >= 0 else o2))
+        return miss
+
+    def solve(q, zoom, guess):
+        kept = {"miss": math.inf}
+        E_z, _, slope = _zoom_start(lambda E: shoot(q, zoom, E, kept), E_lo, E_hi, dE, guess)
+        return E_z, slope, kept
 
     cands = _ZOOM_CANDIDATES if s["search"] else _ZOOM_CANDIDATES[:1]
     dE = _ZOOM_SCAN_STEP * E_end
-    best = None  # (rank, cost, rows, i, o, candidate)
+    p_try = _search_params(p, s)
+    best = None  # (rank, E_z, slope, rows kept, zoom, what)
     guess = None
+    bound = math.inf
     for pull, cap, level in cands:
         zoom = _zoom_parameters(mission, s, s["zoom_pull"] * pull, s["zoom_alpha_cap_deg"] + cap,
                                 s["zoom_level"] + level)
-        E_z, _, slope = _zoom_start(lambda E: shoot(zoom, E)[0], E_lo, E_hi, dE, guess)
+        E_z, slope, kept = solve(p_try._replace(cost_max=bound), zoom, guess)
         if E_z is None:
             continue
         if guess is None and math.isfinite(slope):
             guess = (E_z, slope)
-        miss, i, n, o = shoot(zoom, E_z)
-        end = trial[n - 1]
-        met = (abs(end[1] - mission.end.altitude_m) <= 50.0 and abs(miss) <= 2.0
-               and abs(end[3] - zoom[ZOOM_GAMMA]) <= math.radians(0.5))
-        rank = (0 if met else 1, end[7] if met else abs(miss))
+        end = kept["rows"][-1]
+        met = _meets_end(end, mission, target_V)
+        rank = (0 if met else 1, end[R_COST] if met else kept["miss"])
+        if met and rank[1] + _ZOOM_BOUND_MARGIN * (end[R_COST] - kept["rows"][0, R_COST]) < bound:
+            bound = rank[1] + _ZOOM_BOUND_MARGIN * (end[R_COST] - kept["rows"][0, R_COST])
         if best is None or rank < best[0]:
-            best = (rank, trial[:n].copy(), i, o, dict(zoom_pull=zoom[ZOOM_PULL], zoom_alpha_cap_deg=
-                                                       math.degrees(zoom[ZOOM_ALPHA_CAP]), zoom_level=zoom[ZOOM_LEVEL],
-                                                       zoom_start_E=E_z, tried=len(cands)))
+            best = (rank, E_z, slope, kept, zoom, dict(zoom_pull=zoom[ZOOM_PULL], zoom_alpha_cap_deg=math.degrees(
+                zoom[ZOOM_ALPHA_CAP]), zoom_level=zoom[ZOOM_LEVEL], zoom_start_E=E_z, tried=len(cands)))
     if best is None:
         return rec, k, -1, oot, None
-    _, rows, i, o, chosen = best
+    _, E_z, slope, kept, zoom, chosen = best
+    if p_try.dt != p.dt:  # the manoeuvre chosen, at the flight's own step
+        E_fine, _, fine = solve(p, zoom, (E_z, slope) if math.isfinite(slope) else None)
+        if E_fine is not None:
+            kept, chosen["zoom_start_E"] = fine, E_fine
+    rows, i, o = kept["rows"], kept["i"], kept["o"]
     # the trial's first row is row i itself (its start state)
     rec = np.concatenate([rec[:i], rows])
     if o >= 0 and oot < 0:
         oot = i + o
-    return rec, rec.shape[0], 0, oot, chosen
+    return rec, rec.shape[0], END, oot, chosen
 
 
 def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es: tuple, flown: dict) -> dict:
     """The summary attributes of a flight."""
     mission, table, atm = job.mission, job.guidance.table, job.guidance.atmosphere
-    t = rec[:, 0]
+    t = rec[:, R_T]
     last = rec[-1]
     end = mission.end
     attrs = {
         "status": status,
         "final_time": float(t[-1]),
-        "fuel_used": float(mission.start.mass_kg - last[4]),
-        "fuel_volume_used": float(last[6]),
-        "cost": float(last[7]),
+        "fuel_used": float(mission.start.mass_kg - last[R_M]),
+        "fuel_volume_used": float(last[R_VOLUME]),
+        "cost": float(last[R_COST]),
         "mission": mission.source,
         "vehicle": mission.vehicle,
         "K": float(mission.K_kg_m3),
@@ -641,31 +701,32 @@ def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
     }
     if oot >= 0:
         attrs["out_of_table_time"] = float(t[min(oot, t.size - 1)])
-        attrs["out_of_table_energy"] = float(rec[min(oot, t.size - 1), 8])
+        attrs["out_of_table_energy"] = float(rec[min(oot, t.size - 1), R_E])
     if end.kind == "point":
-        attrs["end_error_altitude"] = float(last[1] - end.altitude_m)
-        attrs["end_error_speed"] = float(last[2] - mission.end_speed(atm))
-        attrs["end_error_flight_path_angle"] = float(last[3] - math.radians(end.flight_path_angle_deg or 0.0))
-        if status == "ok" and not (abs(attrs["end_error_altitude"]) <= 50.0 and abs(attrs["end_error_speed"]) <= 2.0
-                                   and abs(attrs["end_error_flight_path_angle"]) <= math.radians(0.5)):
+        target_V = mission.end_speed(atm)
+        attrs["end_error_altitude"] = float(last[R_H] - end.altitude_m)
+        attrs["end_error_speed"] = float(last[R_V] - target_V)
+        attrs["end_error_flight_path_angle"] = float(last[R_GAMMA] - math.radians(end.flight_path_angle_deg or 0.0))
+        if status == "ok" and not _meets_end(last, mission, target_V):
             attrs["status"] = "end_missed"
     else:
-        attrs["end_error_energy"] = float(last[8] - E_end)
+        attrs["end_error_energy"] = float(last[R_E] - E_end)
         if status == "ok" and not abs(attrs["end_error_energy"]) <= _END_ENERGY_TOLERANCE:
             attrs["status"] = "end_missed"  # the kernel stopped, but not at the end energy
     if end.kind == "orbit":
-        attrs["insertion_altitude_remaining"] = float(end.orbit_altitude_m - last[1])
-        attrs["insertion_speed_remaining"] = float(mission.end_speed(atm) - last[2])
-        attrs["insertion_flight_path_angle"] = float(last[3])
+        attrs["insertion_altitude_remaining"] = float(end.orbit_altitude_m - last[R_H])
+        attrs["insertion_speed_remaining"] = float(mission.end_speed(atm) - last[R_V])
+        attrs["insertion_flight_path_angle"] = float(last[R_GAMMA])
     # the energy-state prediction over the same energies, with instantaneous jumps
     es_t, es_f, es_c, es_ok = es
     attrs["energy_state_time"] = float(es_t) if es_ok else math.nan
     attrs["energy_state_fuel"] = float(es_f) if es_ok else math.nan
     attrs["energy_state_cost"] = float(es_c) if es_ok else math.nan
-    phases = rec[:, _REC.index("phase")]
+    phases = rec[:, R_PHASE]
     # the choice made at each jump passed: its transition flown, or tracked straight through
-    attrs["transitions_flown"] = int(np.sum((phases[1:] == 1) & (phases[:-1] != 1)) + (phases[0] == 1))
-    attrs["jumps_tracked_through"] = bin(int(last[_REC.index("passed")])).count("1") - attrs["transitions_flown"]
+    attrs["transitions_flown"] = int(np.sum((phases[1:] == DEPARTURE) & (phases[:-1] != DEPARTURE))
+                                     + (phases[0] == DEPARTURE))
+    attrs["jumps_tracked_through"] = bin(int(last[R_PASSED])).count("1") - attrs["transitions_flown"]
     # what the run-time searches chose, and why
     attrs["searches"] = int(flown["search"])
     if flown["rejoin_dh"]:
@@ -689,10 +750,10 @@ def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
 
 def _columns(job: _Job, rec: np.ndarray) -> dict:
     """Trajectory variables from the records."""
-    data = {name: rec[:, _REC.index(name)] for name in ("h", "V", "gamma", "m", "E", "mach", "alpha", "pi_a", "pi_r",
+    data = {name: rec[:, RECORD_COLUMNS.index(name)] for name in ("h", "V", "gamma", "m", "E", "mach", "alpha", "pi_a", "pi_r",
                                                           "n", "q", "range", "fuel_volume_used", "cost")}
     data["fuel_used"] = job.mission.start.mass_kg - data["m"]
-    data["phase"] = rec[:, _REC.index("phase")].astype(np.int8)
+    data["phase"] = rec[:, R_PHASE].astype(np.int8)
     return data
 
 
@@ -714,7 +775,7 @@ def _dataset(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
              f"K = {job.mission.K_kg_m3:g} kg m-3)")
     attrs = {**cf_attributes(title, "eclimb.fly"),
              **with_units(_summary(job, rec, status, oot, E_end, es, flown), flight_summary_units(objective))}
-    return xr.Dataset(variables, coords={"t": ("t", rec[:, 0], {"units": "s", "long_name": "time"})}, attrs=attrs)
+    return xr.Dataset(variables, coords={"t": ("t", rec[:, R_T], {"units": "s", "long_name": "time"})}, attrs=attrs)
 
 
 def _mission_list(missions) -> list:
@@ -832,7 +893,7 @@ def _batch_dataset(gd: "Guidance", cases: list, results: list, transitions: str)
         rec = res[0]
         n = rec.shape[0]
         data = _columns(job, rec)
-        arrays["t"][c, :n] = rec[:, 0]
+        arrays["t"][c, :n] = rec[:, R_T]
         for name in names:
             arrays[name][c, :n] = data[name]
         phase[c, :n] = data["phase"]

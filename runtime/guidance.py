@@ -23,24 +23,38 @@ from .atmosphere import atmosphere_s
 from .constants import G_STANDARD
 from .earth import gravity_s
 from .eom import forces_s
-from .integrator import _rk4, alpha_warm, energy_of
+from .integrator import _rk4, alpha_warm, energy_of, land_on_energy
 from .jit import jit
 
 #: Variables of :attr:`Guide.values`, in order.
 GUIDE_VARIABLES = ("h", "P", "Phi", "fuel_flow", "pi_a", "pi_r", "valid")
 _H, _P, _PHI, _FF, _PA, _PR, _VALID = range(7)
 
-#: Flight phases (the ``phase`` variable of a trajectory).
+#: Flight phases (the ``phase`` variable of a trajectory), and their codes.
 PHASES = ("branch", "departure", "rejoin", "terminal")
+BRANCH, DEPARTURE, REJOIN, TERMINAL = range(len(PHASES))
 
-#: Why a flight segment stopped.
-STOP_REASONS = ("end", "fuel_exhausted", "ground", "envelope", "time_limit", "ceiling", "buffer_full")
+#: Why a flight segment stopped, and their codes (``cost_bound``: its cost passed
+#: ``Params.cost_max``, the cheapest of a search so far).
+STOP_REASONS = ("end", "fuel_exhausted", "ground", "envelope", "time_limit", "ceiling", "buffer_full", "cost_bound")
+END, FUEL_EXHAUSTED, GROUND, ENVELOPE, TIME_LIMIT, CEILING, BUFFER_FULL, COST_BOUND = range(len(STOP_REASONS))
 
 #: Least altitude the tracking law is asked to hold. [m]
 _GROUND_CLEARANCE = 10.0
 
 #: Time constant of the energy-rate filter of the tracking law. [s]
 _EDOT_TAU = 2.0
+
+#: Columns of a flight's record (``rec`` of :func:`fly_segment`): t [s], the state (h,
+#: V, γ, m, range, fuel volume, cost: :data:`STATE`), E [m], α [rad], π_a, π_r, n, q
+#: [Pa], the phase (:data:`PHASES`), out of the table (1) or not, the mask of the jumps
+#: passed, Mach, the slot of the jump being flown (−1: none); and their indices.
+RECORD_COLUMNS = ("t", "h", "V", "gamma", "m", "range", "fuel_volume_used", "cost", "E", "alpha", "pi_a", "pi_r", "n",
+                  "q", "phase", "out_of_table", "passed", "mach", "flying")
+(R_T, R_H, R_V, R_GAMMA, R_M, R_RANGE, R_VOLUME, R_COST, R_E, R_ALPHA, R_PI_A, R_PI_R, R_N, R_Q, R_PHASE, R_OUT,
+ R_PASSED, R_MACH, R_FLYING) = range(len(RECORD_COLUMNS))
+#: The state's columns of a record row: ``rec[k, STATE]`` is (h, V, γ, m, range, fuel volume, cost).
+STATE = slice(R_H, R_COST + 1)
 
 #: Transition columns of :attr:`Guide.pairs`: whether the pair flies (1) or not (0), n1,
 #: n2, departure energy, V̄, rejoin energy.
@@ -76,6 +90,7 @@ class Params(NamedTuple):
     t_max: float  #: longest flight (time since its start) [s]
     fly_transitions: bool  #: fly the pairs of ``Guide.pairs``, or track through every jump
     smoothing: float = 0.0  #: half-width of the energy window h* is averaged over when tracked [m]
+    cost_max: float = math.inf  #: stop (``cost_bound``) where the cost passes this [kg or s]
 
 
 # --------------------------------------------------------------------------------------
@@ -374,8 +389,12 @@ def _speed_change_to(h, V, h_b, grav):
 
 
 @jit
-def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth):
-    """Lowest altitude at energy E where the speed is at most ``max_mach``. [m]"""
+def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth, h_ref):
+    """Lowest altitude at energy E where the speed is at most ``max_mach``, or ``h_ref``
+    where that lies at or below it (the Mach number at a given energy falls with
+    altitude: one evaluation tells). [m]"""
+    if energy_of(h_ref, max_mach * atmosphere_s(atm, h_ref)[3], radius, flat_earth) >= E:
+        return h_ref
     lo = -1000.0
     hi = E
     for _ in range(26):  # to (E + 1 km)/2^26: a millimetre below 60 km
@@ -418,21 +437,161 @@ def _branch_angle(g, model, atm, p, y, alpha, passed, gd):
 
 @jit
 def _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, out_of_table, passed, flying):
-    """Record row k (the columns of :func:`fly_segment`'s ``rec``); ``fo`` the forces there."""
-    rec[k, 0] = t
+    """Record row k (:data:`RECORD_COLUMNS`); ``fo`` the forces there (:func:`forces_s`)."""
+    rec[k, R_T] = t
     for q in range(7):
-        rec[k, 1 + q] = y[q]
-    rec[k, 8] = E
-    rec[k, 9] = alpha
-    rec[k, 10] = pa
-    rec[k, 11] = pr
-    rec[k, 12] = fo[9]
-    rec[k, 13] = fo[1]
-    rec[k, 14] = phase
-    rec[k, 15] = out_of_table
-    rec[k, 16] = passed
-    rec[k, 17] = fo[0]
-    rec[k, 18] = flying
+        rec[k, R_H + q] = y[q]
+    rec[k, R_E] = E
+    rec[k, R_ALPHA] = alpha
+    rec[k, R_PI_A] = pa
+    rec[k, R_PI_R] = pr
+    rec[k, R_N] = fo[9]
+    rec[k, R_Q] = fo[1]
+    rec[k, R_PHASE] = phase
+    rec[k, R_OUT] = out_of_table
+    rec[k, R_PASSED] = passed
+    rec[k, R_MACH] = fo[0]
+    rec[k, R_FLYING] = flying
+
+
+#: Events within a step (:func:`_step_event`): none, the segment's end energy, the
+#: departure energy, Ē, the terminal manoeuvre's end (γ through the target's angle).
+_NO_EVENT, _EVENT_END, _EVENT_DEPART, _EVENT_EBAR, _EVENT_TERMINAL = range(5)
+
+
+@jit
+def _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, gd, scratch, grav, Edot, n_hold, dV_rejoin):
+    """The transition's phase past Ē (docs/method.md, the rejoin): the departure's arc
+    goes on until the arc that joins the new branch (its h*, γ*) needs n2, then that arc
+    is flown (re-aimed while far from the branch, then held), handing over to tracking
+    where γ crosses γ* or the branch needs no more pull-up (push-over after a climb).
+    ``gd`` the guidance at the state, ``scratch`` room for :func:`_branch_angle`.
+    Returns (phase, the rejoin arc's load factor, the speed change at its start)."""
+    h, V, gamma, m = y[0], y[1], y[2], y[3]
+    Ebar, kind, row = jump_at(g, flying, m)
+    if not (passed >> flying) & 1:
+        return phase, n_hold, dV_rejoin
+    gamma_b = _branch_angle(g, model, atm, p, y, alpha, passed, scratch)
+    dive = kind != 2
+    if phase == REJOIN and (kind == 0 or (gamma >= gamma_b if dive else gamma <= gamma_b)):
+        return BRANCH, n_hold, dV_rejoin
+    # the branch where the arc will end: h* there, the energy having changed at its rate
+    # over the arc's remaining time
+    n_arc = row[PAIR_N2] if phase == DEPARTURE else n_hold
+    tau = abs(gamma_b - gamma) * V / (grav * max(abs(n_arc - math.cos(gamma)), 0.05))
+    h_b = gd[0] + gd[1] * Edot * tau
+    n_rejoin = rejoin_load_factor(h, V, gamma, h_b, gamma_b, grav)
+    dV = _speed_change_to(h, V, h_b, grav)
+    if phase == DEPARTURE and (n_rejoin >= row[PAIR_N2] if dive else n_rejoin <= row[PAIR_N2]):
+        phase = REJOIN
+        dV_rejoin = dV
+        n_hold = n_rejoin
+    if phase == REJOIN and (n_rejoin < 1.0 if dive else n_rejoin > 1.0):
+        return BRANCH, n_hold, dV_rejoin  # the branch needs no more pull-up: the tracking law joins it
+    if phase == REJOIN and dV > _REJOIN_REAIM * dV_rejoin:
+        n_hold = n_rejoin  # re-aimed while far from the branch, then held (0/0 there)
+    return phase, n_hold, dV_rejoin
+
+
+@jit
+def _transition_load_factor(g, phase, flying, m, n_hold):
+    """The commanded load factor of a transition's phase: the departure's n1, or the
+    rejoin's predicted arc (re-aimed, :func:`_rejoin_law`) no harder than a little
+    beyond n2 (:data:`_REJOIN_MARGIN`). [1]"""
+    Ebar, kind, row = jump_at(g, flying, m)
+    if phase == DEPARTURE:
+        return row[PAIR_N1]
+    n_cap = 1.0 + (row[PAIR_N2] - 1.0) * (1.0 + _REJOIN_MARGIN)
+    return min(max(n_hold, 1.0), n_cap) if kind != 2 else max(min(n_hold, 1.0), n_cap)
+
+
+@jit
+def _zoom_law(h, V, gamma, zoom, grav, pushing, dV_push, n_push):
+    """The terminal manoeuvre's command (docs/method.md, the terminal manoeuvre): the
+    pull-up at ``zoom[ZOOM_PULL]`` with α capped until the arc that levels at the
+    target's altitude and path angle needs ``zoom[ZOOM_LEVEL]`` (or the path is steep,
+    or the target's altitude reached), then that arc, re-aimed every step until its
+    speed change has fallen to ``zoom[ZOOM_REAIM]`` of its start's (thrust and drag do
+    not quite balance), then held (near the end the ratio is 0/0).
+    Returns (n, the α cap [rad], pushing, the push-over's speed change at its start,
+    its load factor)."""
+    n_req = rejoin_load_factor(h, V, gamma, zoom[ZOOM_H], zoom[ZOOM_GAMMA], grav)
+    dV = _speed_change_to(h, V, zoom[ZOOM_H], grav)
+    if not pushing and (n_req <= zoom[ZOOM_LEVEL] or gamma > _ZOOM_STEEPEST or h >= zoom[ZOOM_H]):
+        pushing = True
+        dV_push = dV
+        n_push = n_req
+    if not pushing:
+        return zoom[ZOOM_PULL], zoom[ZOOM_ALPHA_CAP], pushing, dV_push, n_push
+    if dV > zoom[ZOOM_REAIM] * dV_push:
+        n_push = n_req
+    return min(n_push, 1.0), math.inf, pushing, dV_push, n_push
+
+
+@jit
+def _track_law(g, atm, p, E, passed, y, gd, scratch, grav, Edot):
+    """The tracking law's load factor toward the branch (:func:`track_load_factor`):
+    h* (smoothed over ``p.smoothing``, :func:`smoothed_branch`) kept a little above the
+    ground (a tracking law undershoots its reference by a metre or so) and within the
+    path limits, and γ* = asin(dh*/dE Ė / V). ``gd`` the guidance at the state. [1]"""
+    h, V, gamma, m = y[0], y[1], y[2], y[3]
+    h_star, slope = gd[0], gd[1]
+    if p.smoothing > 0.0:
+        h_star, slope = smoothed_branch(g, E, m, passed, p.smoothing, gd[0], gd[1], scratch)
+    h_ref = max(h_star, _GROUND_CLEARANCE)
+    if p.min_altitude > -1e30:
+        h_ref = max(h_ref, p.min_altitude)
+    if p.max_mach < 1e30:
+        h_ref = _mach_floor_altitude(atm, E, p.max_mach, p.radius, p.flat_earth, h_ref)
+    s = min(max(slope * Edot / V, -1.0), 1.0)
+    return track_load_factor(h, V, gamma, h_ref, math.asin(s), grav, p)
+
+
+@jit
+def _step_event(g, p, phase, passed, flying, m, E, E_new, E_stop, gamma, gamma_new, zoom, pushing):
+    """The earliest event within a step from E to E_new (a step at a time: the
+    rejoin's hand-over is taken at the start of the step after it, by
+    :func:`_rejoin_law`). Returns (event, the step's fraction to it, the energy to land
+    on for an energy event, the slot departed from)."""
+    frac = math.inf
+    event = _NO_EVENT
+    E_target = E_stop
+    slot = -1
+    if E < E_stop <= E_new:
+        frac = (E_stop - E) / (E_new - E)
+        event = _EVENT_END
+    if phase == BRANCH and p.fly_transitions:
+        s, Ebar, kind, row = next_jump(g, m, passed)
+        if s >= 0 and row[PAIR_OK] > 0.5 and E < row[PAIR_DEP] <= E_new and E_new < Ebar:
+            f = (row[PAIR_DEP] - E) / (E_new - E)
+            if f < frac:
+                frac, event, E_target, slot = f, _EVENT_DEPART, row[PAIR_DEP], s
+    elif phase == DEPARTURE and not (passed >> flying) & 1:
+        Ebar, kind, row = jump_at(g, flying, m)
+        if E < Ebar <= E_new:
+            f = (Ebar - E) / (E_new - E)
+            if f < frac:
+                frac, event, E_target = f, _EVENT_EBAR, Ebar
+    elif phase == TERMINAL:
+        # the end: γ falls through the target's angle in the push-over (not the energy)
+        frac, event = math.inf, _NO_EVENT
+        d0 = gamma - zoom[ZOOM_GAMMA]
+        d1 = gamma_new - zoom[ZOOM_GAMMA]
+        if pushing and d0 > 0.0 and d1 <= 0.0:
+            frac, event = d0 / (d0 - d1), _EVENT_TERMINAL
+    return event, frac, E_target, slot
+
+
+@jit
+def _jumps_passed(g, p, y, passed):
+    """The passed-jumps mask with every jump at or below the state's energy added (a
+    jump tracked through). """
+    E = energy_of(y[0], y[1], p.radius, p.flat_earth)
+    while True:
+        slot, Ebar, kind, row = next_jump(g, y[3], passed)
+        if slot < 0 or E < Ebar:
+            return passed
+        passed |= 1 << slot
 
 
 @jit
@@ -460,7 +619,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     E_stop : float
         Stop where the energy reaches this (landing on it with a partial step). [m]
     zoom : ndarray, shape (ZOOM_SIZE,)
-        The terminal manoeuvre, flown in phase ``terminal`` (``phase0`` = 3), see
+        The terminal manoeuvre, flown in phase ``terminal`` (``phase0`` = TERMINAL):
         the target altitude ``zoom[ZOOM_H]`` and path angle
         ``zoom[ZOOM_GAMMA]``, the pull-up's load factor ``zoom[ZOOM_PULL]`` and angle-of-
         attack cap ``zoom[ZOOM_ALPHA_CAP]``, the level ``zoom[ZOOM_LEVEL]`` of the
@@ -470,9 +629,8 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
         push-over's load factor is held (above it re-aimed every step: thrust and drag
         do not quite balance; near the end the ratio is 0/0); it stops where γ falls
         through the target's angle. [m, rad, 1, rad, 1, 1]
-    rec : ndarray, shape (n_rec, 19)
-        Records: t, h, V, γ, m, range, volume, cost, E, α, π_a, π_r, n, q, phase,
-        out-of-table, the passed-jumps mask, Mach, the slot being flown.
+    rec : ndarray, shape (n_rec, len(RECORD_COLUMNS))
+        Records (:data:`RECORD_COLUMNS`).
     k0 : int
         First record row to write.
 
@@ -491,7 +649,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     k4 = np.empty(7)
     tmp = np.empty(7)
     gd = np.zeros(9)
-    gd_branch = np.zeros(9)  # scratch of _branch_angle, so that gd keeps the step's guidance
+    gd_branch = np.zeros(9)  # scratch of the laws, so that gd keeps the step's guidance
     t = t0
     phase = phase0
     passed = passed0
@@ -500,8 +658,8 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     k = k0
     oot_first = -1
     n_rec = rec.shape[0]
-    dt_full = p.dt
-    reason = 0
+    dt = p.dt
+    reason = END
     pushing = False
     dV_rejoin = 0.0
     n_hold = 1.0
@@ -516,26 +674,28 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
         h, V, gamma, m = y[0], y[1], y[2], y[3]
         E = energy_of(h, V, p.radius, p.flat_earth)
         if m < p.mass_min:
-            reason = 1
+            reason = FUEL_EXHAUSTED
             break
         if h < 0.0:
-            reason = 2
+            reason = GROUND
             break
         if t > p.t_max:
-            reason = 4
+            reason = TIME_LIMIT
+            break
+        if y[6] > p.cost_max:
+            reason = COST_BOUND
             break
         if k >= n_rec:
-            reason = 6
+            reason = BUFFER_FULL
             break
         if E > E_best + 1e-3:
             E_best = E
             t_best = t
         elif t - t_best > 120.0:  # no energy gained for two minutes
-            reason = 5
+            reason = CEILING
             break
-        ok = guide_at(g, E, m, passed, gd)
-        if not ok:
-            reason = 3
+        if not guide_at(g, E, m, passed, gd):
+            reason = ENVELOPE
             break
         if gd[8] > 0.5 and oot_first < 0:
             oot_first = k
@@ -551,148 +711,47 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
         if math.isnan(Edot):
             Edot = Edot_now
         else:
-            Edot += min(dt_full / _EDOT_TAU, 1.0) * (Edot_now - Edot)
-        n_rejoin = 1.0
-        if phase == 1 or phase == 2:
-            Ebar, kind, row = jump_at(g, flying, m)
-            if (passed >> flying) & 1:
-                # past Ē: the arc that joins the new branch (its h*, γ*) from here, and
-                # whether it is time for it (it needs n2) or done (γ through γ*)
-                gamma_b = _branch_angle(g, model, atm, p, y, alpha, passed, gd_branch)
-                dive = kind != 2
-                if phase == 2 and (kind == 0 or (gamma >= gamma_b if dive else gamma <= gamma_b)):
-                    phase = 0
-                else:
-                    # the branch where the arc will end: h* there, the energy having changed
-                    # at its rate over the arc's remaining time
-                    n_arc = row[PAIR_N2] if phase == 1 else n_hold
-                    tau = abs(gamma_b - gamma) * V / (grav * max(abs(n_arc - math.cos(gamma)), 0.05))
-                    h_b = gd[0] + gd[1] * Edot * tau
-                    n_rejoin = rejoin_load_factor(h, V, gamma, h_b, gamma_b, grav)
-                    dV = _speed_change_to(h, V, h_b, grav)
-                    if phase == 1 and (n_rejoin >= row[PAIR_N2] if dive else n_rejoin <= row[PAIR_N2]):
-                        phase = 2
-                        dV_rejoin = dV
-                        n_hold = n_rejoin
-                    if phase == 2 and (n_rejoin < 1.0 if dive else n_rejoin > 1.0):
-                        phase = 0  # the branch needs no more pull-up (push-over): the tracking law joins it
-                    elif phase == 2 and dV > _REJOIN_REAIM * dV_rejoin:
-                        n_hold = n_rejoin  # re-aimed while far from the branch, then held (0/0 there)
+            Edot += min(dt / _EDOT_TAU, 1.0) * (Edot_now - Edot)
         # the guidance of the phase
-        n_cmd = 1.0
+        if phase == DEPARTURE or phase == REJOIN:
+            phase, n_hold, dV_rejoin = _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, gd, gd_branch,
+                                                   grav, Edot, n_hold, dV_rejoin)
         alpha_cap = math.inf
-        if phase == 3:
-            # the arc that levels at the target's altitude and path angle from here
-            n_req = rejoin_load_factor(h, V, gamma, zoom[ZOOM_H], zoom[ZOOM_GAMMA], grav)
-            dV = _speed_change_to(h, V, zoom[ZOOM_H], grav)
-            if not pushing and (n_req <= zoom[ZOOM_LEVEL] or gamma > _ZOOM_STEEPEST or h >= zoom[ZOOM_H]):
-                pushing = True
-                dV_push = dV
-                n_push = n_req
-            if pushing:
-                # re-aimed while far from the target (thrust and drag do not quite
-                # balance), then held: near the end the ratio is 0/0
-                if dV > zoom[ZOOM_REAIM] * dV_push:
-                    n_push = n_req
-                n_cmd = min(n_push, 1.0)
-            else:
-                n_cmd = zoom[ZOOM_PULL]
-                alpha_cap = zoom[ZOOM_ALPHA_CAP]
-        elif phase == 1:
-            n_cmd = row[PAIR_N1]
-        elif phase == 2:
-            # the predicted pull-up (push-over after a climb), re-aimed every step, no
-            # harder than a little beyond n2
-            n_cap = 1.0 + (row[PAIR_N2] - 1.0) * (1.0 + _REJOIN_MARGIN)
-            n_cmd = min(max(n_hold, 1.0), n_cap) if kind != 2 else max(min(n_hold, 1.0), n_cap)
+        if phase == TERMINAL:
+            n_cmd, alpha_cap, pushing, dV_push, n_push = _zoom_law(h, V, gamma, zoom, grav, pushing, dV_push, n_push)
+        elif phase == DEPARTURE or phase == REJOIN:
+            n_cmd = _transition_load_factor(g, phase, flying, m, n_hold)
         else:
-            # where the table's path runs on the ground, keep a little above it: a tracking
-            # law undershoots its reference by a metre or so
-            h_star, slope = gd[0], gd[1]
-            if p.smoothing > 0.0:
-                h_star, slope = smoothed_branch(g, E, m, passed, p.smoothing, gd[0], gd[1], gd_branch)
-            h_ref = max(h_star, _GROUND_CLEARANCE)
-            if p.min_altitude > -1e30:
-                h_ref = max(h_ref, p.min_altitude)
-            if p.max_mach < 1e30:
-                h_ref = max(h_ref, _mach_floor_altitude(atm, E, p.max_mach, p.radius, p.flat_earth))
-            s = slope * Edot / V
-            s = min(max(s, -1.0), 1.0)
-            gamma_ref = math.asin(s)
-            n_cmd = track_load_factor(h, V, gamma, h_ref, gamma_ref, grav, p)
+            n_cmd = _track_law(g, atm, p, E, passed, y, gd, gd_branch, grav, Edot)
         n_cmd = min(max(n_cmd, model.load_factor_min), model.load_factor_max)
-        alpha = alpha_warm(model, atm, h, V, m, pa, pr, n_cmd, alpha, p.radius, p.flat_earth)
-        alpha = min(alpha, alpha_cap)
+        alpha = min(alpha_warm(model, atm, h, V, m, pa, pr, n_cmd, alpha, p.radius, p.flat_earth), alpha_cap)
         # one step with the controls held; the state it starts from is the record
-        dt = dt_full
         fo_k1 = _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, ynew)
         have_k1 = True
         _write_row(rec, k, t, y, E, alpha, pa, pr, fo_k1, phase, gd[8], passed, flying)
         k += 1
-        E_new = energy_of(ynew[0], ynew[1], p.radius, p.flat_earth)
-        # events within the step: the earliest is landed on with one partial step
-        frac = math.inf
-        event = 0  # 1 end of segment, 2 departure, 3 Ē, 5 terminal end (the rejoin is taken
-        # at the start of the step after γ crossed the branch's angle, above)
-        if E < E_stop <= E_new:
-            frac = (E_stop - E) / (E_new - E)
-            event = 1
-        if phase == 0 and p.fly_transitions:
-            slot, Ebar, kind, row = next_jump(g, m, passed)
-            if slot >= 0 and row[PAIR_OK] > 0.5 and E < row[PAIR_DEP] <= E_new and E_new < Ebar:
-                f = (row[PAIR_DEP] - E) / (E_new - E)
-                if f < frac:
-                    frac, event = f, 2
-        elif phase == 1 and not (passed >> flying) & 1:
-            Ebar, kind, row = jump_at(g, flying, m)
-            if E < Ebar <= E_new:
-                f = (Ebar - E) / (E_new - E)
-                if f < frac:
-                    frac, event = f, 3
-        elif phase == 3:
-            # the end: γ falls through the target's angle in the push-over
-            event = 0
-            frac = math.inf
-            d0 = gamma - zoom[ZOOM_GAMMA]
-            d1 = ynew[2] - zoom[ZOOM_GAMMA]
-            if pushing and d0 > 0.0 and d1 <= 0.0:
-                frac, event = d0 / (d0 - d1), 5
-        if event > 0:
+        # the earliest event within the step is landed on with a partial step
+        event, frac, E_target, slot = _step_event(g, p, phase, passed, flying, m, E,
+                                                  energy_of(ynew[0], ynew[1], p.radius, p.flat_earth), E_stop, gamma,
+                                                  ynew[2], zoom, pushing)
+        if event == _EVENT_TERMINAL:
             frac = min(max(frac, 0.0), 1.0)
             _rk4(y, alpha, pa, pr, model, atm, p, dt * frac, k1, k2, k3, k4, tmp, ynew)
-            if event == 1 or event == 2 or event == 3:
-                # an energy event: secant steps on the fraction until E lands on it
-                E_target = E_stop if event == 1 else (row[PAIR_DEP] if event == 2 else Ebar)
-                f_prev, E_prev = 0.0, E
-                for _ in range(4):
-                    E_part = energy_of(ynew[0], ynew[1], p.radius, p.flat_earth)
-                    if abs(E_part - E_target) < 1e-3 or E_part == E_prev:
-                        break
-                    f_new = frac + (E_target - E_part) * (frac - f_prev) / (E_part - E_prev)
-                    f_prev, E_prev = frac, E_part
-                    frac = min(max(f_new, 0.0), 1.0)
-                    _rk4(y, alpha, pa, pr, model, atm, p, dt * frac, k1, k2, k3, k4, tmp, ynew)
-            t += dt * frac
-        else:
-            t += dt
+        elif event != _NO_EVENT:
+            frac = land_on_energy(y, alpha, pa, pr, model, atm, p, dt, frac, E, E_target, k1, k2, k3, k4, tmp, ynew)
+        t += dt * frac if event != _NO_EVENT else dt
         for q in range(7):
             y[q] = ynew[q]
-        if event == 1 or event == 5:
-            reason = 0
+        if event == _EVENT_END or event == _EVENT_TERMINAL:
+            reason = END
             break
-        if event == 2:
-            phase = 1
+        if event == _EVENT_DEPART:
+            phase = DEPARTURE
             flying = slot
-        elif event == 3:  # Ē: the new branch's guidance from here (the rejoin follows)
+        elif event == _EVENT_EBAR:  # Ē: the new branch's guidance from here (the rejoin follows)
             passed |= 1 << flying
-        elif phase == 0:
-            # passing jumps while tracking through them
-            E = energy_of(y[0], y[1], p.radius, p.flat_earth)
-            while True:
-                slot, Ebar, kind, row = next_jump(g, y[3], passed)
-                if slot < 0 or E < Ebar:
-                    break
-                passed |= 1 << slot
+        elif phase == BRANCH:
+            passed = _jumps_passed(g, p, y, passed)
     # the final state as the last record
     if k < n_rec:
         h, V, gamma, m = y[0], y[1], y[2], y[3]

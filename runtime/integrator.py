@@ -21,7 +21,7 @@ from .constants import G_STANDARD
 from .interpolation import Table1D, interp1d_s
 from .alpha import alpha_for_load_factor_s, normal_terms_s
 from .alpha import normal_residual_s as _normal_residual_s
-from .eom import forces_s, rhs_forces_s, rhs_s
+from .eom import forces_s, rhs_forces_s
 from .jit import jit
 
 __all__ = ["ARC_STATUS", "ARC_COLUMNS", "ARC_RECORD", "energy_of", "alpha_warm", "alpha_warm_found",
@@ -59,16 +59,16 @@ def _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, out):
                       p.K, p.objective, k1)
     for q in range(7):
         tmp[q] = y[q] + 0.5 * dt * k1[q]
-    rhs_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth, p.K,
-          p.objective, k2)
+    rhs_forces_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth,
+                 p.K, p.objective, k2)
     for q in range(7):
         tmp[q] = y[q] + 0.5 * dt * k2[q]
-    rhs_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth, p.K,
-          p.objective, k3)
+    rhs_forces_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth,
+                 p.K, p.objective, k3)
     for q in range(7):
         tmp[q] = y[q] + dt * k3[q]
-    rhs_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth, p.K,
-          p.objective, k4)
+    rhs_forces_s(tmp[0], tmp[1], tmp[2], tmp[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth,
+                 p.K, p.objective, k4)
     for q in range(7):
         out[q] = y[q] + dt / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
     return f1

@@ -229,8 +229,11 @@ def test_halving_the_step(which, dt, request):
     dfuel = _rel(a["fuel_used"], b["fuel_used"])
     print(f"\n{which} dt {dt:g} -> {dt / 2:g} s: time {a['final_time']:.3f} -> {b['final_time']:.3f} s "
           f"({100 * dtime:.4f} %), fuel {a['fuel_used']:.2f} -> {b['fuel_used']:.2f} kg ({100 * dfuel:.4f} %)")
-    assert dtime < 1e-3
-    assert dfuel < 1e-3
+    # the objective converges; the other quantity of a fuel objective may move more: the
+    # run-time searches choose among departures of nearly equal fuel (within ~10 kg of
+    # 123.5 t for the ssto), and another step may choose another, of another time
+    assert (dtime if which == "f4" else dfuel) < 1e-3
+    assert (dfuel if which == "f4" else dtime) < 5e-3
 
 
 def test_default_step(gd_f4, mission_f4, f4_flight, ssto_flight):
