@@ -6,7 +6,9 @@ Prints, as tables:
   compiles the kernels or, as here usually, loads them from numba's on-disk cache
   (``cache=True``: the first run after a change to the kernels compiles, later runs load);
 * the F-4 standard mission and the ssto default ascent with ``eclimb.fly`` on a prepared
-  Guidance and a preloaded Mission: the median of repeated runs (targets 10 ms and 30 ms);
+  Guidance and a preloaded Mission, with the run-time searches (the default; targets 20 ms
+  and 15 ms) and with the fixed laws (``search=False``; target 8.5 ms): the median and
+  the least of repeated runs;
 * a batch of ssto missions with random start masses 185–190 t and start speeds
   140–170 m/s through ``eclimb.fly_batch`` (1000 cases, target under 10 s);
 * the same single flights on the plain-Python path (a subprocess with
@@ -34,8 +36,9 @@ import time
 
 import numpy as np
 
-#: Targets of the issue. [s]
-TARGETS = {"f4": 0.010, "ssto": 0.030, "batch": 10.0}
+#: Targets: a flight with the run-time searches (issue 15), one with the fixed laws
+#: (FlightSettings search=False), a batch of 1000. [s]
+TARGETS = {"f4": 0.020, "ssto": 0.015, "fixed": 0.0085, "batch": 10.0}
 
 #: The plain-Python flight, timed in a subprocess (ECLIMB_NO_JIT=1): prints JSON.
 _NO_JIT = """
@@ -117,19 +120,28 @@ def main(argv=None) -> None:
 
     # ---------------------------------------------------------------- single flights
     print()
-    print(f"single flights: eclimb.fly on a prepared Guidance and a preloaded Mission, median of {args.repeat}")
+    print(f"single flights: eclimb.fly on a prepared Guidance and a preloaded Mission, median (least) of "
+          f"{args.repeat}; rows: the trajectory's (the searches' trial flights are not in it)")
     _rule()
-    print(f"{'mission':<8} {'status':<8} {'steps':>6} {'flight time':>12} {'fuel':>11} {'wall':>12} {'target':>10}"
-          f" {'per step':>10}")
+    print(f"{'mission':<8} {'laws':<9} {'status':<8} {'rows':>6} {'flight time':>12} {'fuel':>11} {'wall':>12} "
+          f"{'(least)':>11} {'target':>10}")
     single = {}
     for name in names:
-        med, ds = _median_time(lambda: fly(gds[name], missions[name]), args.repeat)
-        single[name] = (med, ds)
-        steps = ds.sizes["t"]
-        ok = "ok" if med < TARGETS[name] else "MISSED"
-        print(f"{name:<8} {ds.attrs['status']:<8} {steps:>6} {ds.attrs['final_time']:>10.2f} s "
-              f"{ds.attrs['fuel_used']:>8.0f} kg {_ms(med):>12} {_ms(TARGETS[name]):>10} "
-              f"{1e6 * med / steps:>7.2f} us  {ok}")
+        for search in (True, False):
+            settings = {"search": search}
+            times = []
+            for _ in range(args.repeat):
+                t0 = time.perf_counter()
+                ds = fly(gds[name], missions[name], settings=settings)
+                times.append(time.perf_counter() - t0)
+            med, least = float(np.median(times)), float(np.min(times))
+            if search:
+                single[name] = (med, ds)
+            target = TARGETS[name] if search else TARGETS["fixed"]
+            ok = "ok" if med < target else ("ok at least" if least < target else "MISSED")
+            print(f"{name:<8} {'searched' if search else 'fixed':<9} {ds.attrs['status']:<8} {ds.sizes['t']:>6} "
+                  f"{ds.attrs['final_time']:>10.2f} s {ds.attrs['fuel_used']:>8.0f} kg {_ms(med):>12} "
+                  f"{_ms(least):>11} {_ms(target):>10}  {ok}")
 
     # ---------------------------------------------------------------- batch
     print()

@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from eclimb.runtime.earth import energy_height
-from eclimb.runtime.errors import show_value
+from eclimb.runtime.errors import OptionError, show_value
 from eclimb.runtime.integrator import ARC_RECORD
 from eclimb.runtime.schema import TRANSITION_STATUS
 from eclimb.runtime.table_vehicle import checked_table_vehicle
@@ -33,7 +33,7 @@ def _node(table: xr.Dataset, axis: str, value: float) -> int:
     nodes = table[axis].values
     hit = np.flatnonzero(np.isclose(nodes, value, rtol=1e-12, atol=0.0))
     if hit.size != 1:
-        raise ValueError(f"{axis}={show_value(value)}: expected one of the table's nodes "
+        raise OptionError(f"{axis}={show_value(value)}: expected one of the table's nodes "
                          f"{', '.join(f'{x:g}' for x in nodes)}")
     return int(hit[0])
 
@@ -82,7 +82,7 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
     slots = np.flatnonzero(np.isfinite(col.jump_E.values))
     slots = slots[np.argsort(col.jump_E.values[slots])]
     if not (isinstance(jump, (int, np.integer)) and 0 <= jump < slots.size):
-        raise ValueError(f"jump={show_value(jump)}: expected 0..{slots.size - 1} (the column at {mass:g} kg, "
+        raise OptionError(f"jump={show_value(jump)}: expected 0..{slots.size - 1} (the column at {mass:g} kg, "
                          f"K {K:g} has {slots.size} jump(s))")
     slot = int(slots[jump])
     c = col.isel(jump=slot)
@@ -96,14 +96,14 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
             try:
                 p1, p2 = (float(x) for x in pair)
             except (TypeError, ValueError):
-                raise ValueError(f"pairs: {show_value(pair)}: expected (n1, n2) numbers") from None
+                raise OptionError(f"pairs: {show_value(pair)}: expected (n1, n2) numbers") from None
             a = np.flatnonzero(np.isclose(n1_axis, p1))
             b = np.flatnonzero(np.isclose(n2_axis, p2))
             if a.size != 1 or b.size != 1:
-                raise ValueError(f"pairs: {show_value(pair)}: expected n1 in {list(n1_axis)} and n2 in {list(n2_axis)}")
+                raise OptionError(f"pairs: {show_value(pair)}: expected n1 in {list(n1_axis)} and n2 in {list(n2_axis)}")
             status = int(c.transition_status[a[0], b[0]])
             if status != 0:
-                raise ValueError(f"pairs: {show_value(pair)}: the table does not fly it at this jump "
+                raise OptionError(f"pairs: {show_value(pair)}: the table does not fly it at this jump "
                                  f"({TRANSITION_STATUS[status]})")
             index.append((int(a[0]), int(b[0])))
 
@@ -132,9 +132,9 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
                                   max_steps=max_steps)
     for arc, r in ((1, r1), (2, r2)):
         if np.any(r.status == ARC_STATUS.index("time_limit")):
-            raise ValueError(f"arc {arc} did not end within max_steps={max_steps}")
+            raise OptionError(f"arc {arc} did not end within max_steps={max_steps}")
         if np.any(r.status != 0):
-            raise ValueError(f"arc {arc} stopped short (status {r.status.tolist()}): not the table's transition")
+            raise OptionError(f"arc {arc} stopped short (status {r.status.tolist()}): not the table's transition")
     # each pair's rows (t, arc, h, V, γ, m): arc 1's, then arc 2's after its start (arc 1's
     # end, at Ē), its time running on from there
     rows = []

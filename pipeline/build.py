@@ -45,6 +45,7 @@ from .grids import GENERIC_DEFAULTS, VEHICLE_DEFAULTS, grid_from_spec, grid_size
 from .jumps import Jumps, align_jump_slots, find_jump_cells, refine_jumps
 from .progress import ProgressBar
 from .transitions import DIVE_N1, DIVE_N2, column_transitions
+from eclimb.runtime.errors import OptionError
 
 __all__ = ["build_table", "write_table", "reachable_energy", "default_build", "check_table_path",
            "check_table_size"]
@@ -150,15 +151,15 @@ def _earth(flat_earth, latitude, azimuth, defaults) -> dict:
         flat_earth = defaults["earth"] == "flat" and latitude is None and azimuth is None
     if flat_earth:
         if latitude is not None or azimuth is not None:
-            raise ValueError("--flat-earth cannot be combined with --latitude/--azimuth (a flat Earth does not rotate)")
+            raise OptionError("--flat-earth cannot be combined with --latitude/--azimuth (a flat Earth does not rotate)")
         return {"model": "flat", "latitude_deg": None, "azimuth_deg": None, "omega_gamma": 0.0}
     lat0, az0 = (0.0, 90.0) if defaults["earth"] == "flat" else defaults["earth"]
     lat = lat0 if latitude is None else float(latitude)
     az = az0 if azimuth is None else float(azimuth)
     if not (math.isfinite(lat) and -90.0 <= lat <= 90.0):
-        raise ValueError(f"latitude={latitude!r} deg: expected a number from -90 to 90")
+        raise OptionError(f"latitude={latitude!r} deg: expected a number from -90 to 90")
     if not math.isfinite(az):
-        raise ValueError(f"azimuth={azimuth!r} deg: expected a finite number (degrees from north towards east)")
+        raise OptionError(f"azimuth={azimuth!r} deg: expected a finite number (degrees from north towards east)")
     omega = float(coriolis_omega_gamma(math.radians(lat), math.radians(az)))
     return {"model": "spherical", "latitude_deg": lat, "azimuth_deg": az, "omega_gamma": omega}
 
@@ -172,11 +173,11 @@ def _client(scheduler):
     if isinstance(scheduler, Client):
         return scheduler
     if not isinstance(scheduler, str):
-        raise ValueError(f"scheduler={scheduler!r}: expected an address such as tcp://host:8786 or a distributed.Client")
+        raise OptionError(f"scheduler={scheduler!r}: expected an address such as tcp://host:8786 or a distributed.Client")
     try:
         return Client(scheduler, timeout="5s")
     except (OSError, TimeoutError) as exc:
-        raise ValueError(f"scheduler {scheduler!r} is unreachable: {exc}") from None
+        raise OptionError(f"scheduler {scheduler!r} is unreachable: {exc}") from None
 
 
 #: Points of the energy grid of a vehicle without default grids (geometric, up to what it reaches).
@@ -211,13 +212,13 @@ def _blame(name: str, text: str, given: dict, v: Vehicle) -> str:
     return f"the default {name} grid of vehicle {v.name!r}, {text!r} (set --{name} to choose another)"
 
 
-def _blamed(exc: ValueError, name: str, spec, given: dict, v: Vehicle) -> ValueError:
+def _blamed(exc: ValueError, name: str, spec, given: dict, v: Vehicle) -> OptionError:
     """A grid's error about a default spec, reworded not to look given."""
     message = str(exc)
     prefix = f"--{name} {spec!r}: "
     if given[name]:
         return exc
-    return ValueError(f"{_blame(name, str(spec), given, v)}: {message[len(prefix):] if message.startswith(prefix) else message}")
+    return OptionError(f"{_blame(name, str(spec), given, v)}: {message[len(prefix):] if message.startswith(prefix) else message}")
 
 
 def _grid_size(spec, name: str, given: dict, v: Vehicle) -> int:
@@ -253,7 +254,7 @@ def check_table_size(sizes: dict, specs: dict, given: dict, v: Vehicle) -> None:
     grids = " x ".join(f"{'' if given[n] else 'default '}--{n} {_spec_text(specs[n])!r}"
                        for n in ("energy", "mass", "K") if specs[n] is not None)
     gib = 2.0**30
-    raise ValueError(f"{grids}: {sizes['energy']} x {sizes['mass']} x {sizes['K']} = {nodes:.4g} (energy, mass, K) "
+    raise OptionError(f"{grids}: {sizes['energy']} x {sizes['mass']} x {sizes['K']} = {nodes:.4g} (energy, mass, K) "
                      f"nodes, a table of {table / gib:.4g} GiB (a build holds it about {BUILD_MEMORY_FACTOR} times "
                      f"over): expected at most {memory / BUILD_MEMORY_FACTOR / gib:.4g} GiB of table on this machine "
                      f"({memory / gib:.4g} GiB of memory); use coarser grids")
@@ -265,7 +266,7 @@ def _check_flyable(axis: str, n: int, spec, given: dict, v: Vehicle) -> None:
         return
     unit = "m" if axis == "energy" else "kg"
     value = float(parse_grid(spec, axis)[0])
-    raise ValueError(f"{_blame(axis, _spec_text(spec), given, v)}: axis {axis!r} has 1 node ({value:g} {unit}); "
+    raise OptionError(f"{_blame(axis, _spec_text(spec), given, v)}: axis {axis!r} has 1 node ({value:g} {unit}); "
                      f"expected at least 2 to fly ({FLOWN_AXES[axis]})")
 
 
@@ -394,7 +395,7 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
     if settings:
         unknown = sorted(set(settings) - set(DEFAULT_SETTINGS))
         if unknown:
-            raise ValueError(f"settings: unknown keys {unknown}; expected some of {sorted(DEFAULT_SETTINGS)}")
+            raise OptionError(f"settings: unknown keys {unknown}; expected some of {sorted(DEFAULT_SETTINGS)}")
         s.update(settings)
     earth = _earth(flat_earth, latitude, azimuth, defaults)
     # the grids' specs, each as given or the vehicle's default (messages say which)
@@ -415,7 +416,7 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
         try:
             check_inputs(v, np.ones(1), m_check, K_check)
         except ValueError as exc:
-            raise ValueError(f"{_blame(name, text, given, v)}: {exc}") from None
+            raise OptionError(f"{_blame(name, text, given, v)}: {exc}") from None
     if require_flyable:
         for axis in FLOWN_AXES:
             if axis != "energy" or e_spec is not None:
@@ -426,16 +427,16 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
     if e_spec is None:
         top = reachable_energy(pb, float(masses[0]))
         if top <= 0:
-            raise ValueError(f"vehicle {v.name!r} has no feasible speed at any energy at {masses[0]:g} kg "
+            raise OptionError(f"vehicle {v.name!r} has no feasible speed at any energy at {masses[0]:g} kg "
                              f"({_blame('mass', m_text, given, v)})")
         e_spec = f"{min(500.0, top / 4)!r}:{top / 1.06!r}:{_GENERIC_ENERGY_POINTS}:log"
     energies, e_text = _grid(e_spec, "energy", given, v)
     what = _blame("energy", e_text, given, v)
     if energies[0] <= 0:
-        raise ValueError(f"{what}: energies must be > 0 m")
+        raise OptionError(f"{what}: energies must be > 0 m")
     top = reachable_energy(pb, float(masses[0]), float(Ks[0]), top=max(1.0e7, 2 * energies[-1]))
     if energies[-1] > top:
-        raise ValueError(f"{what}: the grid reaches {energies[-1]:.6g} m, beyond what vehicle "
+        raise OptionError(f"{what}: the grid reaches {energies[-1]:.6g} m, beyond what vehicle "
                          f"{v.name!r} can reach (no feasible speed above about {top:.4g} m at {masses[0]:g} kg"
                          f"{'' if given['mass'] else ', the lightest mass of its default mass grid'})")
     client = _client(scheduler)
@@ -456,7 +457,7 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
     bar = ProgressBar(len(tasks) * (len(starts) + 1), "tasks", enabled=show)
     if client is None:
         if local_scheduler not in ("processes", "threads", "synchronous"):
-            raise ValueError(f"local_scheduler={local_scheduler!r}: expected 'processes', 'threads' or 'synchronous'")
+            raise OptionError(f"local_scheduler={local_scheduler!r}: expected 'processes', 'threads' or 'synchronous'")
         with bar.dask_callback(("_grid_block", "_mass_column")):
             if local_scheduler == "processes":
                 with _worker_pool() as pool:
@@ -612,19 +613,19 @@ def check_table_path(path: str | os.PathLike, option: str = "--out") -> Path:
     path = Path(path)
     shown = f"{option} {str(path)!r}" if option.startswith("-") else f"{option}={str(path)!r}"
     if path.is_dir():
-        raise ValueError(f"{shown}: is a directory; expected a table file's path (such as {str(path / 'table.nc')!r})")
+        raise OptionError(f"{shown}: is a directory; expected a table file's path (such as {str(path / 'table.nc')!r})")
     if path.suffix != ".nc":
-        raise ValueError(f"{shown}: expected a .nc file (a table is netCDF), got "
+        raise OptionError(f"{shown}: expected a .nc file (a table is netCDF), got "
                          f"{repr(path.suffix) if path.suffix else 'no'} suffix")
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
-        raise ValueError(f"{shown}: folder {str(folder)!r} does not exist")
+        raise OptionError(f"{shown}: folder {str(folder)!r} does not exist")
     # a probe, as the write will do it (permissions, a read-only file system, root's own rules)
     prefix, suffix = temporary_name_pattern(path)
     try:
         fd, probe = tempfile.mkstemp(prefix=f"{prefix}probe.", suffix=suffix, dir=folder)
     except OSError as exc:
-        raise ValueError(f"{shown}: folder {str(folder)!r} is not writable ({exc.strerror or exc})") from None
+        raise OptionError(f"{shown}: folder {str(folder)!r} is not writable ({exc.strerror or exc})") from None
     os.close(fd)
     os.unlink(probe)
     return path

@@ -30,6 +30,7 @@ from eclimb.runtime.propulsion import airbreather_max_thrust, duct_pressure, roc
 from eclimb.runtime.vehicle import Vehicle
 from eclimb.runtime.vehicle_model import VehicleModel
 from eclimb.runtime.schema import BRANCH_VARIABLES, CONSTRAINTS, flag_attrs
+from eclimb.runtime.errors import OptionError
 
 __all__ = [
     "BRANCH_VARIABLES",
@@ -91,13 +92,13 @@ def make_problem(vehicle: Vehicle, *, objective: str = "fuel", omega_gamma: floa
         For an unknown objective, a non-finite Ω_γ, or Ω_γ ≠ 0 on a flat Earth.
     """
     if objective not in OBJECTIVES:
-        raise ValueError(f"objective={objective!r} is not an objective; expected 'fuel' or 'time'")
+        raise OptionError(f"objective={objective!r} is not an objective; expected 'fuel' or 'time'")
     if not np.isfinite(omega_gamma):
-        raise ValueError(f"omega_gamma={omega_gamma!r} rad/s must be finite")
+        raise OptionError(f"omega_gamma={omega_gamma!r} rad/s must be finite")
     if flat_earth and omega_gamma != 0.0:
-        raise ValueError(f"omega_gamma={omega_gamma!r} rad/s must be 0 on a flat Earth")
+        raise OptionError(f"omega_gamma={omega_gamma!r} rad/s must be 0 on a flat Earth")
     if not (np.isfinite(radius) and radius > 0):
-        raise ValueError(f"radius={radius!r} m must be a positive finite number")
+        raise OptionError(f"radius={radius!r} m must be a positive finite number")
     atm = atmosphere if atmosphere is not None else Atmosphere.us76()
     verts = []
     for i, (pa, pr) in enumerate(VERTICES):
@@ -623,7 +624,7 @@ def energy_state(vehicle: Vehicle, E, m, K=0.0, objective: str = "fuel", omega_g
                         f"(got {type(settings).__name__})")
     unknown = sorted(set(settings or ()) - set(DEFAULT_SETTINGS))
     if unknown:
-        raise ValueError(f"settings: unknown keys {unknown}; expected some of {sorted(DEFAULT_SETTINGS)}")
+        raise OptionError(f"settings: unknown keys {unknown}; expected some of {sorted(DEFAULT_SETTINGS)}")
     settings = {**DEFAULT_SETTINGS, **(settings or {})}
     pb = make_problem(vehicle, objective=objective, omega_gamma=omega_gamma, flat_earth=flat_earth,
                       atmosphere=atmosphere)
@@ -658,12 +659,12 @@ def check_inputs(vehicle: Vehicle, E, m, K) -> None:
     """Refuse E ≤ 0, a mass outside the vehicle's range and K < 0, naming the value."""
     if not np.all(np.isfinite(E)) or np.any(E <= 0.0):
         bad = float(E[~(np.isfinite(E) & (E > 0.0))].ravel()[0])
-        raise ValueError(f"E={bad!r} m: energies must be finite and > 0")
+        raise OptionError(f"E={bad!r} m: energies must be finite and > 0")
     lo, hi = vehicle.mass_range
     bad = ~(np.isfinite(m) & (m >= lo) & (m <= hi))
     if bad.any():
-        raise ValueError(f"m={float(m[bad].ravel()[0])!r} kg is outside the mass range of vehicle "
+        raise OptionError(f"m={float(m[bad].ravel()[0])!r} kg is outside the mass range of vehicle "
                          f"{vehicle.name!r}: expected {lo:g} to {hi:g} kg")
     bad = ~(np.isfinite(K) & (K >= 0.0))
     if bad.any():
-        raise ValueError(f"K={float(K[bad].ravel()[0])!r} kg/m3 must be a finite number >= 0")
+        raise OptionError(f"K={float(K[bad].ravel()[0])!r} kg/m3 must be a finite number >= 0")

@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from eclimb.runtime.errors import OptionError
+
 __all__ = ["VEHICLE_DEFAULTS", "GENERIC_DEFAULTS", "parse_grid", "grid_from_spec", "grid_size"]
 
 #: Default build of each shipped vehicle. Energies in m, masses in kg, K in kg m-3.
@@ -47,20 +49,20 @@ def _range_spec(spec, name: str) -> tuple[float, float, int, bool] | None:
     parts = spec.strip().split(":")
     log = len(parts) == 4 and parts[3].strip().lower() == "log"
     if len(parts) not in (3, 4) or (len(parts) == 4 and not log):
-        raise ValueError(f"--{name} {spec!r}: {_EXPECTED}")
+        raise OptionError(f"--{name} {spec!r}: {_EXPECTED}")
     try:
         start, stop = float(parts[0]), float(parts[1])
         n = int(parts[2])
     except ValueError:
-        raise ValueError(f"--{name} {spec!r}: {_EXPECTED}") from None
+        raise OptionError(f"--{name} {spec!r}: {_EXPECTED}") from None
     if not (math.isfinite(start) and math.isfinite(stop)):
-        raise ValueError(f"--{name} {spec!r}: START and STOP must be finite")
+        raise OptionError(f"--{name} {spec!r}: START and STOP must be finite")
     if n < 1:
-        raise ValueError(f"--{name} {spec!r}: N={n} must be at least 1 (the grid is empty)")
+        raise OptionError(f"--{name} {spec!r}: N={n} must be at least 1 (the grid is empty)")
     if n > 1 and stop <= start:
-        raise ValueError(f"--{name} {spec!r}: STOP must be greater than START (the grid is reversed or empty)")
+        raise OptionError(f"--{name} {spec!r}: STOP must be greater than START (the grid is reversed or empty)")
     if log and start <= 0:
-        raise ValueError(f"--{name} {spec!r}: a log grid needs START > 0")
+        raise OptionError(f"--{name} {spec!r}: a log grid needs START > 0")
     return start, stop, n, log
 
 
@@ -100,16 +102,16 @@ def parse_grid(spec: str | float | list, name: str) -> np.ndarray:
         try:
             values = [float(x) for x in spec.strip().split(",") if x.strip()]
         except ValueError:
-            raise ValueError(f"--{name} {spec!r}: {_EXPECTED}") from None
+            raise OptionError(f"--{name} {spec!r}: {_EXPECTED}") from None
     else:
         values = list(np.atleast_1d(np.asarray(spec, dtype=np.float64)).ravel())
     arr = np.asarray(values, dtype=np.float64)
     if arr.size == 0:
-        raise ValueError(f"--{name} {spec!r}: the grid is empty")
+        raise OptionError(f"--{name} {spec!r}: the grid is empty")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"--{name} {spec!r}: every value must be finite")
+        raise OptionError(f"--{name} {spec!r}: every value must be finite")
     if arr.size > 1 and not np.all(np.diff(arr) > 0):
-        raise ValueError(f"--{name} {spec!r}: values must be strictly increasing")
+        raise OptionError(f"--{name} {spec!r}: values must be strictly increasing")
     return arr
 
 

@@ -25,6 +25,7 @@ from eclimb.runtime.integrator import ARC_COLUMNS, ARC_RECORD, ARC_STATUS, fly_a
 from eclimb.runtime.schema import TRANSITION_STATUS
 
 from .energy_state import Problem, _altitude
+from eclimb.runtime.errors import OptionError
 
 __all__ = ["ARC_STATUS", "TRANSITION_STATUS", "ArcResult", "arc_params", "column_transitions", "find_departure",
            "fly_arc_paths", "fly_arcs", "node_branch_state"]
@@ -71,7 +72,7 @@ def _fly(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, stop_E, stop_gamma, dt: flo
     """The lanes of :func:`fly_arcs` through the compiled kernel: (ArcResult, records
     (L, n_rec, 10) of :data:`~eclimb.runtime.integrator.ARC_RECORD`, rows per lane)."""
     if not (math.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"dt={dt!r} s: expected a positive step")
+        raise OptionError(f"dt={dt!r} s: expected a positive step")
     L = np.shape(h)[0]
     y0 = np.zeros((L, 7))
     for q, x in enumerate((h, V, gamma, m)):

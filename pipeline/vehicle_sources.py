@@ -21,6 +21,8 @@ import json
 import math
 from pathlib import Path
 
+from eclimb.runtime.errors import OptionError
+
 __all__ = ["convert_f4", "convert_f4_1969", "convert_ssto", "dump_toml", "write_vehicles"]
 
 
@@ -34,7 +36,7 @@ def _scalar(v) -> str:
         return str(v)
     if isinstance(v, float):
         if not math.isfinite(v):
-            raise ValueError(f"cannot write non-finite number {v!r}")
+            raise OptionError(f"cannot write non-finite number {v!r}")
         return repr(v)
     if isinstance(v, str):
         return json.dumps(v, ensure_ascii=False)

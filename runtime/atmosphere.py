@@ -38,6 +38,7 @@ import numpy as np
 
 from .constants import AIR_HEAT_CAPACITY_RATIO, US76_GAS_CONSTANT
 from .jit import flat_inputs, jit, kernel
+from .errors import OptionError
 
 _AVOGADRO = 6.02214076e23
 
@@ -153,9 +154,9 @@ class Atmosphere:
             milliseconds); the arrays are read-only, so the copies handed out are shared.
         """
         if not (np.isfinite(top) and 1000.0 <= top <= 1_000_000.0):
-            raise ValueError(f"top={top!r} m is outside the allowed range [1000, 1e6] m")
+            raise OptionError(f"top={top!r} m is outside the allowed range [1000, 1e6] m")
         if not (np.isfinite(step) and 0.0 < step <= 1000.0):
-            raise ValueError(f"step={step!r} m must be in (0, 1000] m")
+            raise OptionError(f"step={step!r} m must be in (0, 1000] m")
         return _us76(cls, float(top), float(step))
 
     @classmethod

@@ -16,6 +16,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from .errors import OptionError
+
 __all__ = ["set_dymos_guess", "openmdao_units", "min_time_climb_problem", "MIN_TIME_CLIMB_END"]
 
 #: The end of Dymos' minimum-time-climb example: altitude [m], Mach [1], flight-path angle [rad].
@@ -50,7 +52,7 @@ def openmdao_units(units: str | None) -> str | None:
 
 
 def _bad_units(units: str):
-    raise ValueError(f"units {units!r}: not a CF/UDUNITS product of powers ('m s-1', 'kg m-3')")
+    raise OptionError(f"units {units!r}: not a CF/UDUNITS product of powers ('m s-1', 'kg m-3')")
 
 
 def set_dymos_guess(phase, trajectory, states: Mapping[str, str] | None = None,
@@ -102,10 +104,10 @@ def set_dymos_guess(phase, trajectory, states: Mapping[str, str] | None = None,
     states = dict(states or {})
     controls = dict(controls or {})
     if "t" not in trajectory.variables:
-        raise ValueError("trajectory has no 't': expected a flight over t, as eclimb.fly returns it")
+        raise OptionError("trajectory has no 't': expected a flight over t, as eclimb.fly returns it")
     t_var = trajectory["t"]
     if t_var.ndim != 1:
-        raise ValueError(f"trajectory['t'] has dims {t_var.dims}: expected one flight (select a case of a batch)")
+        raise OptionError(f"trajectory['t'] has dims {t_var.dims}: expected one flight (select a case of a batch)")
     rows = np.isfinite(np.asarray(t_var.values, dtype=float))  # a fly_batch case is padded with NaN
     if getattr(phase, "_problem_meta", None) is None:
         raise RuntimeError(f"phase {_phase_name(phase)}: call set_dymos_guess after problem.setup()")
@@ -115,38 +117,38 @@ def set_dymos_guess(phase, trajectory, states: Mapping[str, str] | None = None,
         if units is None or target is None:  # nothing to convert from or to
             return values
         if (src is None) != (target == "unitless"):  # "1" against units, or units against "unitless"
-            raise ValueError(f"{what}: the trajectory's units {units!r} do not convert to the phase's {target!r}")
+            raise OptionError(f"{what}: the trajectory's units {units!r} do not convert to the phase's {target!r}")
         if src is None:
             return values
         if not valid_units(src):
-            raise ValueError(f"{what}: the trajectory's units {units!r} (OpenMDAO {src!r}) are not known to OpenMDAO")
+            raise OptionError(f"{what}: the trajectory's units {units!r} (OpenMDAO {src!r}) are not known to OpenMDAO")
         if not is_compatible(src, target):
-            raise ValueError(f"{what}: the trajectory's units {units!r} do not convert to the phase's {target!r}")
+            raise OptionError(f"{what}: the trajectory's units {units!r} do not convert to the phase's {target!r}")
         return convert_units(values, src, target)
 
     def values(var, target, what):
         if var not in trajectory.variables:
-            raise ValueError(f"{what}: {var!r} is not a variable of the trajectory (it has: "
+            raise OptionError(f"{what}: {var!r} is not a variable of the trajectory (it has: "
                              f"{', '.join(sorted(map(str, trajectory.data_vars)))})")
         da = trajectory[var]
         if da.dims != t_var.dims:
-            raise ValueError(f"{what}: trajectory[{var!r}] has dims {da.dims}: expected {t_var.dims}, as t")
+            raise OptionError(f"{what}: trajectory[{var!r}] has dims {da.dims}: expected {t_var.dims}, as t")
         vals = np.asarray(da.values, dtype=float)[rows]
         if not np.all(np.isfinite(vals)):
-            raise ValueError(f"{what}: trajectory[{var!r}] has non-finite values")
+            raise OptionError(f"{what}: trajectory[{var!r}] has non-finite values")
         return convert(vals, da.attrs.get("units"), target, what)
 
     # Check everything before setting anything: a refused guess leaves the phase as it was.
     t_units = phase.time_options["units"]
     t = values("t", t_units, "time")
     if t.size < 2 or not np.all(np.diff(t) > 0):
-        raise ValueError("trajectory['t']: expected at least two increasing times")
+        raise OptionError("trajectory['t']: expected at least two increasing times")
     todo = []
     for kind, names, options in (("state", states, phase.state_options), ("control", controls, phase.control_options)):
         for name, var in names.items():
             if name not in options:
                 have = ", ".join(options) or "none"
-                raise ValueError(f"{kind} {name!r}: phase {_phase_name(phase)} has no such {kind} (its {kind}s: {have})")
+                raise OptionError(f"{kind} {name!r}: phase {_phase_name(phase)} has no such {kind} (its {kind}s: {have})")
             units = options[name]["units"]
             todo.append((kind, name, values(var, units, f"{kind} {name!r} (from {var!r})"), units))
 
@@ -183,7 +185,7 @@ def min_time_climb_problem(transcription: str = "radau", segments: int = 15, ord
     end = {**MIN_TIME_CLIMB_END, **(end or {})}
     unknown = sorted(set(end) - set(MIN_TIME_CLIMB_END))
     if unknown:
-        raise ValueError(f"end: unknown {unknown}; expected some of {sorted(MIN_TIME_CLIMB_END)}")
+        raise OptionError(f"end: unknown {unknown}; expected some of {sorted(MIN_TIME_CLIMB_END)}")
     h_top = max(20000.0, float(end["h"]))
     p = om.Problem(reports=False)
     p.driver = om.ScipyOptimizeDriver(optimizer="SLSQP", maxiter=maxiter, tol=tol, disp=False)

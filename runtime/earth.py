@@ -11,10 +11,12 @@ import numpy as np
 
 from .constants import EARTH_RADIUS, EARTH_ROTATION_RATE, G_STANDARD
 from .jit import flat_inputs, jit, kernel
+from .errors import OptionError
 
 __all__ = [
     "gravity_s",
     "gravity",
+    "energy_height_s",
     "energy_height",
     "altitude_from_energy",
     "speed_from_energy",
@@ -24,7 +26,7 @@ __all__ = [
 
 def _check_radius(radius: float) -> None:
     if not (np.isfinite(radius) and radius > 0.0):
-        raise ValueError(f"radius={radius!r} m must be a positive finite number")
+        raise OptionError(f"radius={radius!r} m must be a positive finite number")
 
 
 @kernel
@@ -69,8 +71,25 @@ def gravity(h, *, radius: float = EARTH_RADIUS, flat_earth: bool = False) -> np.
     return out.reshape(shape)
 
 
+@kernel
+def energy_height_s(h: float, V: float, radius: float, flat_earth: bool) -> float:
+    """E = h R/(R+h) + V²/(2 g_s) (h + V²/(2 g_s) with ``flat_earth``) at one state, ``h``
+    [m], ``V`` [m s-1], ``radius`` [m] (> 0, not checked): the kernel of
+    :func:`energy_height`. [m]"""
+    if flat_earth:
+        return h + 0.5 * V * V / G_STANDARD
+    return h * radius / (radius + h) + 0.5 * V * V / G_STANDARD
+
+
+@jit
+def _energy_loop(h: np.ndarray, V: np.ndarray, radius: float, flat_earth: bool, out: np.ndarray) -> None:
+    for k in range(h.shape[0]):
+        out[k] = energy_height_s(h[k], V[k], radius, flat_earth)
+
+
 def energy_height(h, V, *, radius: float = EARTH_RADIUS, flat_earth: bool = False):
-    """Specific energy as a height, ``E = h R/(R+h) + V²/(2 g_s)`` (paper Eq. 2).
+    """Specific energy as a height, ``E = h R/(R+h) + V²/(2 g_s)`` (paper Eq. 2):
+    :func:`energy_height_s` at every point.
 
     Parameters
     ----------
@@ -91,20 +110,20 @@ def energy_height(h, V, *, radius: float = EARTH_RADIUS, flat_earth: bool = Fals
     Notes
     -----
     ``h R/(R+h)`` is the potential energy per unit weight of inverse-square gravity
-    referred to the surface, so ``dE/dt = V (T_V − D)/(m g_s)`` exactly (METHOD §3).
+    referred to the surface, so ``dE/dt = V (T_V − D)/(m g_s)`` exactly (docs/method.md).
     """
-    h = np.asarray(h, dtype=np.float64)
-    V = np.asarray(V, dtype=np.float64)
-    kinetic = V * V / (2.0 * G_STANDARD)
     if flat_earth:
-        return h + kinetic
+        radius = EARTH_RADIUS  # not used
     _check_radius(radius)
-    return h * radius / (radius + h) + kinetic
+    shape, (fh, fV) = flat_inputs(h, V)
+    out = np.empty(fh.shape[0])
+    _energy_loop(fh, fV, float(radius), bool(flat_earth), out)
+    return out.reshape(shape)
 
 
 def _report(name: str, mask: np.ndarray, E: np.ndarray, other: np.ndarray, other_name: str, unit: str, why: str):
     idx = np.flatnonzero(mask.ravel())[0]
-    raise ValueError(
+    raise OptionError(
         f"{name}: no solution for E={float(E.ravel()[idx])!r} m with {other_name}={float(other.ravel()[idx])!r} {unit} "
         f"({int(mask.sum())} of {mask.size} points): {why}"
     )
@@ -212,7 +231,7 @@ def coriolis_omega_gamma(latitude, azimuth):
     latitude = np.asarray(latitude, dtype=np.float64)
     azimuth = np.asarray(azimuth, dtype=np.float64)
     if not (np.all(np.isfinite(latitude)) and np.all(np.abs(latitude) <= np.pi / 2 + 1e-12)):
-        raise ValueError(f"latitude={latitude!r} rad must be finite and within [-pi/2, pi/2]")
+        raise OptionError(f"latitude={latitude!r} rad must be finite and within [-pi/2, pi/2]")
     if not np.all(np.isfinite(azimuth)):
-        raise ValueError(f"azimuth={azimuth!r} rad must be finite")
+        raise OptionError(f"azimuth={azimuth!r} rad must be finite")
     return EARTH_ROTATION_RATE * np.cos(latitude) * np.sin(azimuth)

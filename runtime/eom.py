@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .errors import OptionError
 from .aerodynamics import aero_s
 from .atmosphere import Atmosphere, AtmosphereTable, atmosphere_s
 from .constants import EARTH_RADIUS
@@ -263,16 +264,16 @@ def eom_rhs(state, alpha, pi_a, pi_r, *, vehicle: VehicleModel | Vehicle, atmosp
     Ardema, Bowles, Terjesen & Whittaker, Eq. 1; METHOD.md §3 (ε1 = ε2 = 1).
     """
     if objective not in OBJECTIVES:
-        raise ValueError(f"objective={objective!r} is not an objective; expected 'fuel' or 'time'")
+        raise OptionError(f"objective={objective!r} is not an objective; expected 'fuel' or 'time'")
     if not (np.isfinite(K) and K >= 0.0):
-        raise ValueError(f"K={K!r} kg/m3 must be a finite number >= 0")
+        raise OptionError(f"K={K!r} kg/m3 must be a finite number >= 0")
     if flat_earth and omega_gamma != 0.0:
-        raise ValueError(f"omega_gamma={omega_gamma!r} rad/s must be 0 on a flat Earth")
+        raise OptionError(f"omega_gamma={omega_gamma!r} rad/s must be 0 on a flat Earth")
     model = vehicle.model if isinstance(vehicle, Vehicle) else vehicle
     table = atmosphere.table if isinstance(atmosphere, Atmosphere) else atmosphere
     state = np.asarray(state, dtype=np.float64)
     if state.shape[:1] != (len(STATE_NAMES),):
-        raise ValueError(f"state has shape {state.shape}; expected ({len(STATE_NAMES)}, ...) for {STATE_NAMES}")
+        raise OptionError(f"state has shape {state.shape}; expected ({len(STATE_NAMES)}, ...) for {STATE_NAMES}")
     shape, flat = flat_inputs(state[0], state[1], state[2], state[3], alpha, pi_a, pi_r)
     out = np.empty((len(STATE_NAMES), flat[0].shape[0]))
     _rhs_loop(*flat, model, table, float(omega_gamma), float(radius), bool(flat_earth), float(K),

@@ -9,12 +9,18 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["EclimbError", "MissionError", "SizingError", "TableError", "VehicleFileError", "show_value"]
+__all__ = ["EclimbError", "MissionError", "OptionError", "SizingError", "TableError", "VehicleFileError", "show_value"]
 
 
 class EclimbError(ValueError):
     """The base of eclimb's domain errors: an input (a file, a mission, a table, an
     option) that eclimb refuses, with a one-line message saying why."""
+
+
+class OptionError(EclimbError):
+    """An argument or option of a function or command that eclimb refuses (a value out of
+    its range, an unknown choice, arrays of the wrong shape); the message names the
+    argument, its value and what was expected."""
 
 
 class VehicleFileError(EclimbError):

@@ -19,12 +19,13 @@ import numpy as np
 import xarray as xr
 
 from .constants import EARTH_RADIUS
+from .earth import energy_height_s
 from .eom import OBJECTIVES
-from .errors import MissionError, TableError, show_value
+from .errors import MissionError, OptionError, TableError, show_value
 from .guidance import (BRANCH, BUFFER_FULL, DEPARTURE, END, PAIR_DEP, PAIR_N1, PAIR_OK, PHASES, R_ALPHA, R_COST, R_E, R_FLYING,
                        R_GAMMA, R_H, R_M, R_PASSED, R_PHASE, R_T, R_V, R_VOLUME, RECORD_COLUMNS, REJOIN, STATE,
                        STOP_REASONS, TERMINAL, ZOOM_ALPHA_CAP, ZOOM_GAMMA, ZOOM_H, ZOOM_LEVEL, ZOOM_PULL, ZOOM_REAIM,
-                       ZOOM_SIZE, Guide, Params, energy_of, energy_state_prediction, fly_segment, guide_at, jump_at,
+                       ZOOM_SIZE, Guide, Params, energy_state_prediction, fly_segment, guide_at, jump_at,
                        next_jump)
 from .guide import Guidance, _pair_index
 from .mission import Mission, default_mission, load_mission
@@ -131,20 +132,20 @@ class FlightSettings(dict):
     def __init__(self, **changes):
         unknown = sorted(set(changes) - set(self.DEFAULTS))
         if unknown:
-            raise ValueError(f"settings: unknown {unknown}; expected some of {sorted(self.DEFAULTS)}")
+            raise OptionError(f"settings: unknown {unknown}; expected some of {sorted(self.DEFAULTS)}")
         super().__init__({**self.DEFAULTS, **changes})
         for key, value in self.items():
             if key in self.SWITCHES:
                 if not isinstance(value, (bool, np.bool_)):
-                    raise ValueError(f"settings: {key}={value!r} must be True or False")
+                    raise OptionError(f"settings: {key}={value!r} must be True or False")
                 continue
             least = -math.inf if key == "zoom_level" else 0.0 if key in ("dt", "smoothing_m") else math.ulp(0.0)
             if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
                                                and value >= least):
                 what = "a finite number" if least == -math.inf else ">= 0" if least == 0 else "> 0"
-                raise ValueError(f"settings: {key}={value!r} must be a number {what}".replace("number a ", ""))
+                raise OptionError(f"settings: {key}={value!r} must be a number {what}".replace("number a ", ""))
         if self["zoom_reaim"] >= 1.0:
-            raise ValueError(f"settings: zoom_reaim={self['zoom_reaim']!r} must be a fraction below 1")
+            raise OptionError(f"settings: zoom_reaim={self['zoom_reaim']!r} must be a fraction below 1")
 
 
 # --------------------------------------------------------------------------------------
@@ -320,7 +321,7 @@ def _prepare(gd: "Guidance", mission, n1, n2, transitions, settings) -> _Job:
     vehicle = gd.vehicle(mission.vehicle)
     _check(table, mission, vehicle)
     if transitions not in TRANSITION_MODES:
-        raise ValueError(f"transitions={transitions!r}; expected one of {', '.join(TRANSITION_MODES)}")
+        raise OptionError(f"transitions={transitions!r}; expected one of {', '.join(TRANSITION_MODES)}")
     if settings is not None and not isinstance(settings, dict):
         raise TypeError(f"settings={show_value(settings)}: expected a dict of FlightSettings "
                         f"(got {type(settings).__name__})")
@@ -415,7 +416,7 @@ def _climb(guide, model, atm, p, y0, E_stop, zoom, s):
             slot, Ebar, kind, row = next_jump(guide, y[3], passed)
             if slot >= 0 and row[PAIR_OK] > 0.5 and not (searched >> slot) & 1:
                 E_pre = row[PAIR_DEP] + (_DEPARTURE_OFFSETS[0] - 0.05) * (Ebar - row[PAIR_DEP])  # margin: the mass falls
-                if energy_of(y[0], y[1], p.radius, p.flat_earth) < E_pre < E_stop:
+                if energy_height_s(y[0], y[1], p.radius, p.flat_earth) < E_pre < E_stop:
                     E_seg = E_pre
                 else:
                     slot = -1

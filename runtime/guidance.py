@@ -21,9 +21,9 @@ import numpy as np
 
 from .atmosphere import atmosphere_s
 from .constants import G_STANDARD
-from .earth import gravity_s
+from .earth import energy_height_s, gravity_s
 from .eom import forces_s
-from .integrator import _rk4, alpha_warm, energy_of, land_on_energy
+from .integrator import _rk4, alpha_warm, land_on_energy
 from .jit import jit
 
 #: Variables of :attr:`Guide.values`, in order.
@@ -393,7 +393,7 @@ def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth, h_ref):
     """Lowest altitude at energy E where the speed is at most ``max_mach``, or ``h_ref``
     where that lies at or below it (the Mach number at a given energy falls with
     altitude: one evaluation tells). [m]"""
-    if energy_of(h_ref, max_mach * atmosphere_s(atm, h_ref)[3], radius, flat_earth) >= E:
+    if energy_height_s(h_ref, max_mach * atmosphere_s(atm, h_ref)[3], radius, flat_earth) >= E:
         return h_ref
     lo = -1000.0
     hi = E
@@ -401,7 +401,7 @@ def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth, h_ref):
         mid = 0.5 * (lo + hi)
         a = atmosphere_s(atm, mid)[3]
         V = max_mach * a
-        if energy_of(mid, V, radius, flat_earth) > E:
+        if energy_height_s(mid, V, radius, flat_earth) > E:
             hi = mid
         else:
             lo = mid
@@ -427,7 +427,7 @@ def track_load_factor(h, V, gamma, h_ref, gamma_ref, g, p):
 def _branch_angle(g, model, atm, p, y, alpha, passed, gd):
     """Path angle of the table's branch at state y, sin γ* = (dh*/dE) Ė / V, with Ė the
     vehicle's own energy rate there (at α); ``gd`` is scratch for :func:`guide_at`. [rad]"""
-    E = energy_of(y[0], y[1], p.radius, p.flat_earth)
+    E = energy_height_s(y[0], y[1], p.radius, p.flat_earth)
     if not guide_at(g, E, y[3], passed, gd):
         return 0.0
     fo = forces_s(model, atm, y[0], y[1], y[3], alpha, gd[5], gd[6], p.radius, p.flat_earth)
@@ -586,7 +586,7 @@ def _step_event(g, p, phase, passed, flying, m, E, E_new, E_stop, gamma, gamma_n
 def _jumps_passed(g, p, y, passed):
     """The passed-jumps mask with every jump at or below the state's energy added (a
     jump tracked through). """
-    E = energy_of(y[0], y[1], p.radius, p.flat_earth)
+    E = energy_height_s(y[0], y[1], p.radius, p.flat_earth)
     while True:
         slot, Ebar, kind, row = next_jump(g, y[3], passed)
         if slot < 0 or E < Ebar:
@@ -672,7 +672,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     fo_k1 = forces_s(model, atm, y[0], y[1], y[3], alpha, 0.0, 0.0, p.radius, p.flat_earth)
     while True:
         h, V, gamma, m = y[0], y[1], y[2], y[3]
-        E = energy_of(h, V, p.radius, p.flat_earth)
+        E = energy_height_s(h, V, p.radius, p.flat_earth)
         if m < p.mass_min:
             reason = FUEL_EXHAUSTED
             break
@@ -732,7 +732,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
         k += 1
         # the earliest event within the step is landed on with a partial step
         event, frac, E_target, slot = _step_event(g, p, phase, passed, flying, m, E,
-                                                  energy_of(ynew[0], ynew[1], p.radius, p.flat_earth), E_stop, gamma,
+                                                  energy_height_s(ynew[0], ynew[1], p.radius, p.flat_earth), E_stop, gamma,
                                                   ynew[2], zoom, pushing)
         if event == _EVENT_TERMINAL:
             frac = min(max(frac, 0.0), 1.0)
@@ -755,7 +755,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     # the final state as the last record
     if k < n_rec:
         h, V, gamma, m = y[0], y[1], y[2], y[3]
-        E = energy_of(h, V, p.radius, p.flat_earth)
+        E = energy_height_s(h, V, p.radius, p.flat_earth)
         ok = guide_at(g, E, m, passed, gd)
         pa = gd[5] if ok else 0.0
         pr = gd[6] if ok else 0.0

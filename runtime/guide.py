@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from .atmosphere import Atmosphere
-from .errors import MissionError, TableError, show_value
+from .errors import MissionError, OptionError, TableError, show_value
 from .file_hash import table_sha256
 from .guidance import GUIDE_VARIABLES, Guide
 from .schema import FLOWN_AXES
@@ -33,13 +33,13 @@ def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
     if n1 is None and n2 is None:
         return None
     if n1 is None or n2 is None:
-        raise ValueError(f"n1={n1!r}, n2={n2!r}: give both load factors of the transition, or neither")
+        raise OptionError(f"n1={n1!r}, n2={n2!r}: give both load factors of the transition, or neither")
     out = []
     for name, value in (("n1", n1), ("n2", n2)):
         grid = table[name].values
         hit = np.flatnonzero(np.isclose(grid, float(value), rtol=0, atol=1e-9))
         if hit.size == 0:
-            raise ValueError(f"{name}={value!r} is not a tabulated load factor; the table has "
+            raise OptionError(f"{name}={value!r} is not a tabulated load factor; the table has "
                              f"{', '.join(f'{x:g}' for x in grid)} (dives; a climb flies the swapped pair)")
         out.append(int(hit[0]))
     return out[0], out[1]

@@ -17,14 +17,14 @@ import math
 
 import numpy as np
 
-from .constants import G_STANDARD
 from .interpolation import Table1D, interp1d_s
 from .alpha import alpha_for_load_factor_s, normal_terms_s
 from .alpha import normal_residual_s as _normal_residual_s
+from .earth import energy_height_s
 from .eom import forces_s, rhs_forces_s
 from .jit import jit
 
-__all__ = ["ARC_STATUS", "ARC_COLUMNS", "ARC_RECORD", "energy_of", "alpha_warm", "alpha_warm_found",
+__all__ = ["ARC_STATUS", "ARC_COLUMNS", "ARC_RECORD", "alpha_warm", "alpha_warm_found",
            "land_on_energy", "fly_arc", "fly_arc_lanes"]
 
 #: Why an arc stopped: its event, no α reaching the load factor (at a step's start), the
@@ -42,14 +42,6 @@ ARC_RECORD = ("t", "h", "V", "gamma", "m", "range", "volume", "cost", "E", "alph
 
 #: An energy event is landed on within this. [m]
 _ENERGY_EVENT_TOLERANCE = 1e-3
-
-
-@jit
-def energy_of(h, V, radius, flat_earth):
-    """Energy height E = h R/(R+h) + V²/(2 g_s) (h + V²/(2 g_s) on a flat Earth). [m]"""
-    if flat_earth:
-        return h + 0.5 * V * V / G_STANDARD
-    return h * radius / (radius + h) + 0.5 * V * V / G_STANDARD
 
 
 @jit
@@ -129,7 +121,7 @@ def land_on_energy(y, alpha, pa, pr, model, atm, p, dt, frac, E0, E_target, k1, 
     _rk4(y, alpha, pa, pr, model, atm, p, dt * frac, k1, k2, k3, k4, tmp, out)
     f_prev, E_prev = 0.0, E0
     for _ in range(4):
-        E_part = energy_of(out[0], out[1], p.radius, p.flat_earth)
+        E_part = energy_height_s(out[0], out[1], p.radius, p.flat_earth)
         if abs(E_part - E_target) < _ENERGY_EVENT_TOLERANCE or E_part == E_prev:
             break
         f_new = frac + (E_target - E_part) * (frac - f_prev) / (E_part - E_prev)
@@ -203,7 +195,7 @@ def fly_arc(model, atm, p, y, n, pa, pr, t_max, stop_E, gamma_nodes, rec):
     k = 0
     status = 2
     for _ in range(int(math.ceil(t_max / dt))):
-        E = energy_of(y[0], y[1], p.radius, p.flat_earth)
+        E = energy_height_s(y[0], y[1], p.radius, p.flat_earth)
         alpha, found = alpha_warm_found(model, atm, y[0], y[1], y[3], pa, pr, n, alpha, p.radius, p.flat_earth)
         if not found:
             status = 1
@@ -215,7 +207,7 @@ def fly_arc(model, atm, p, y, n, pa, pr, t_max, stop_E, gamma_nodes, rec):
         n_high = max(n_high, fo[9])
         _write_arc_row(rec, k, t, y, E, alpha)
         k += 1
-        E_new = energy_of(ynew[0], ynew[1], p.radius, p.flat_earth)
+        E_new = energy_height_s(ynew[0], ynew[1], p.radius, p.flat_earth)
         frac = math.inf
         event = 0  # 1 energy, 2 path angle
         if E < stop_E <= E_new:
@@ -243,7 +235,7 @@ def fly_arc(model, atm, p, y, n, pa, pr, t_max, stop_E, gamma_nodes, rec):
             status = 3
             break
     # the end: α for n there (the envelope), and the last record
-    E = energy_of(y[0], y[1], p.radius, p.flat_earth)
+    E = energy_height_s(y[0], y[1], p.radius, p.flat_earth)
     alpha, found = alpha_warm_found(model, atm, y[0], y[1], y[3], pa, pr, n, alpha, p.radius, p.flat_earth)
     if found:
         fo = forces_s(model, atm, y[0], y[1], y[3], alpha, pa, pr, p.radius, p.flat_earth)
@@ -297,7 +289,7 @@ def fly_arc_lanes(model, atm, p, t_max, y0, n, pa, pr, stop_E, gamma_E, gamma, r
         out[i, 4] = t
         out[i, 5] = y0[i, 3] - y[3]
         out[i, 6] = y[5] - y0[i, 5]
-        out[i, 7] = energy_of(y[0], y[1], p.radius, p.flat_earth)
+        out[i, 7] = energy_height_s(y[0], y[1], p.radius, p.flat_earth)
         out[i, 8] = a_max
         out[i, 9] = q_max
         out[i, 10] = n_low

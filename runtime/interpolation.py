@@ -32,6 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .errors import OptionError
 from .jit import flat_inputs, jit, kernel
 
 __all__ = ["METHODS", "Table1D", "Table2D", "table1d", "table2d", "interp1d", "interp2d", "interp1d_s", "interp2d_s",
@@ -125,7 +126,7 @@ def table1d(x, y, method: str = "pchip") -> Table1D:
     elif method == "linear":
         d = np.zeros_like(y)
     else:
-        raise ValueError(f"method={method!r} is not a 1-D interpolation method; expected 'linear' or 'pchip'")
+        raise OptionError(f"method={method!r} is not a 1-D interpolation method; expected 'linear' or 'pchip'")
     return Table1D(x, y, d, METHODS[method])
 
 
@@ -137,13 +138,13 @@ def table2d(x, y, values, method: str = "pchip", extrapolate: bool = False) -> T
     y = np.ascontiguousarray(y, dtype=np.float64)
     values = np.ascontiguousarray(values, dtype=np.float64)
     if method not in METHODS:
-        raise ValueError(f"method={method!r} is not an interpolation method; expected one of {sorted(METHODS)}")
+        raise OptionError(f"method={method!r} is not an interpolation method; expected one of {sorted(METHODS)}")
     if extrapolate and method != "cubic":
-        raise ValueError(f"extrapolate=True needs method='cubic', not {method!r}")
+        raise OptionError(f"extrapolate=True needs method='cubic', not {method!r}")
     dy = pchip_slopes(y, values) if method == "pchip" else np.zeros_like(values)
     if method == "cubic":
         if x.size < 4 or y.size < 4:
-            raise ValueError(f"method='cubic' needs at least 4 nodes per axis, got {x.size} x {y.size}")
+            raise OptionError(f"method='cubic' needs at least 4 nodes per axis, got {x.size} x {y.size}")
         along_y = CubicSpline(y, values, axis=1).c  # (4, ny-1, nx)
         coef = CubicSpline(x, along_y, axis=2).c  # (4, nx-1, 4, ny-1)
         coef = np.ascontiguousarray(coef)

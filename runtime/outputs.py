@@ -34,6 +34,8 @@ import re
 import numpy as np
 import xarray as xr
 
+from .errors import OptionError
+
 __all__ = ["REFERENCES", "aviary_units", "cf_attributes", "cost_units", "flight_summary_units", "with_units",
            "write_csv"]
 
@@ -183,14 +185,14 @@ def write_csv(ds: xr.Dataset, path) -> None:
     import csv
 
     if len(ds.dims) != 1:
-        raise ValueError(f"CSV: expected a Dataset with one dimension, got {dict(ds.sizes)} (write .nc instead)")
+        raise OptionError(f"CSV: expected a Dataset with one dimension, got {dict(ds.sizes)} (write .nc instead)")
     dim = next(iter(ds.dims))
     numeric, text = [], []
     names = ([dim] if dim in ds.coords else []) + [n for n in ds.data_vars]
     for name in names:
         da = ds[name]
         if da.dims != (dim,):
-            raise ValueError(f"CSV: variable {name!r} is over {da.dims}, not ({dim!r},) (write .nc instead)")
+            raise OptionError(f"CSV: variable {name!r} is over {da.dims}, not ({dim!r},) (write .nc instead)")
         labels = _labels(da)
         if labels is not None:
             text.append((name, labels, da))

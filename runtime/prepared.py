@@ -34,7 +34,7 @@ from typing import NamedTuple
 
 import xarray as xr
 
-from .errors import show_value
+from .errors import OptionError, show_value
 from .file_hash import file_sha256, file_signature, settled
 from .guide import Guidance, _Resolved
 from .table import fingerprint, table_file
@@ -81,7 +81,7 @@ def _guidance(table, vehicle) -> Guidance:
     if not isinstance(table, Guidance):
         return prepared_guidance(table, vehicle)
     if vehicle is not None:
-        raise ValueError(f"vehicle={show_value(vehicle)}: the table is a Guidance, which has its vehicle already; "
+        raise OptionError(f"vehicle={show_value(vehicle)}: the table is a Guidance, which has its vehicle already; "
                          "pass vehicle= to Guidance(table, vehicle=...) instead")
     return table
 

@@ -32,7 +32,7 @@ import xarray as xr
 from .flight import _BATCH_NUMBERS, _as_mission, _prepare, _record, fly_batch
 from .guide import Guidance
 from .prepared import _guidance
-from .errors import MissionError, TableError, show_value
+from .errors import MissionError, OptionError, TableError, show_value
 from .mission import End, Mission
 
 __all__ = ["OVERRIDES", "with_overrides", "fly_study", "study_points"]
@@ -223,11 +223,11 @@ def _values(name: str, spec) -> tuple[np.ndarray, bool]:
     if arr.ndim == 0:
         return arr.reshape(1), False
     if arr.ndim != 1 or arr.size == 0:
-        raise ValueError(f"{name}={show_value(spec)}: expected a number or a non-empty 1-D sequence of numbers")
+        raise OptionError(f"{name}={show_value(spec)}: expected a number or a non-empty 1-D sequence of numbers")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}={show_value(spec)}: every value must be finite")
+        raise OptionError(f"{name}={show_value(spec)}: every value must be finite")
     if np.unique(arr).size != arr.size:
-        raise ValueError(f"{name}={show_value(spec)}: values must be distinct (each is a coordinate of the study)")
+        raise OptionError(f"{name}={show_value(spec)}: values must be distinct (each is a coordinate of the study)")
     return arr, True
 
 
@@ -372,12 +372,12 @@ def _client(scheduler):
     if isinstance(scheduler, Client):
         return scheduler, False
     if not isinstance(scheduler, str):
-        raise ValueError(f"scheduler={show_value(scheduler)}: expected an address such as tcp://host:8786 or a "
+        raise OptionError(f"scheduler={show_value(scheduler)}: expected an address such as tcp://host:8786 or a "
                          "distributed.Client")
     try:
         return Client(scheduler, timeout="5s"), True
     except (OSError, TimeoutError) as exc:
-        raise ValueError(f"scheduler {scheduler!r} is unreachable: {exc}") from None
+        raise OptionError(f"scheduler {scheduler!r} is unreachable: {exc}") from None
 
 
 #: A worker's Guidance per (table, vehicle) it was sent (kept: the table opened once).

@@ -29,7 +29,7 @@ import numpy as np
 import xarray as xr
 
 from .eom import OBJECTIVES
-from .errors import TableError, show_value
+from .errors import OptionError, TableError, show_value
 from .schema import (AXES, BRANCH_DIMS, EARTH_MODELS, JUMP_DIMS, JUMP_KINDS, LABELS, LAYOUT, REQUIRED_ATTRS,
                      REQUIRED_VARIABLES, TABLE_FORMAT, TRANSITION_DIMS)
 from .vehicle_file import special_file_kind
@@ -517,7 +517,7 @@ def lookup(table: xr.Dataset, E, m, K=0.0,
     wanted = [variables] if isinstance(variables, str) else list(variables)
     for name in wanted:
         if not (isinstance(name, str) and LAYOUT.get(name) == BRANCH_DIMS):
-            raise ValueError(f"lookup: variables: {show_value(name)} is not a branch variable of the table; expected "
+            raise OptionError(f"lookup: variables: {show_value(name)} is not a branch variable of the table; expected "
                              f"some of {', '.join(n for n, d in LAYOUT.items() if d == BRANCH_DIMS)}")
     E, m, K = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (E, m, K)))
     shape = E.shape
@@ -618,14 +618,14 @@ def _check_query(arg: str, q: np.ndarray, axis: np.ndarray, what: str, unit: str
     bad = np.flatnonzero(~np.isfinite(flat))
     if bad.size:
         i = int(bad[0])
-        raise ValueError(f"lookup: {label(i)}={show_value(flat[i])}: expected a finite value within the table's "
+        raise OptionError(f"lookup: {label(i)}={show_value(flat[i])}: expected a finite value within the table's "
                          f"{what} {axis[0]:g}..{axis[-1]:g} {unit} ({where})")
     tol = 1e-9 * max(abs(axis[0]), abs(axis[-1]), 1.0)
     bad = np.flatnonzero((flat < axis[0] - tol) | (flat > axis[-1] + tol))
     if bad.size:
         i = int(bad[0])
         only = " (the table's one node: it answers there only)" if axis.size == 1 else ""
-        raise ValueError(f"lookup: {label(i)}={show_value(flat[i])}: outside the table's {what} "
+        raise OptionError(f"lookup: {label(i)}={show_value(flat[i])}: outside the table's {what} "
                          f"{axis[0]:g}..{axis[-1]:g} {unit}{only} ({where})")
 
 def _column_values(arrays, names, E, energy, jj, kk, Ebar_q, jE):

@@ -27,6 +27,7 @@ import numpy as np
 from scipy.special import erf, erfinv
 
 from .constants import G_STANDARD
+from .errors import OptionError
 
 __all__ = ["TransitionSpeed", "transition_speed", "crossing_angle"]
 
@@ -43,27 +44,27 @@ def _check(V1, V2, n1, n2, gamma1, gamma2, omega_gamma, radius, g):
     V1, V2, n1, n2, gamma1, gamma2 = arrays
     for name, x in (("V1", V1), ("V2", V2), ("n1", n1), ("n2", n2), ("gamma1", gamma1), ("gamma2", gamma2)):
         if not np.all(np.isfinite(x)):
-            raise ValueError(f"{name}={float(x[~np.isfinite(x)].ravel()[0])!r}: expected a finite number")
+            raise OptionError(f"{name}={float(x[~np.isfinite(x)].ravel()[0])!r}: expected a finite number")
     for name, x in (("V1", V1), ("V2", V2)):
         if np.any(x <= 0.0):
-            raise ValueError(f"{name}={float(x[x <= 0].ravel()[0])!r} m/s: speeds must be > 0")
+            raise OptionError(f"{name}={float(x[x <= 0].ravel()[0])!r} m/s: speeds must be > 0")
     same = n1 == n2
     if np.any(same):
-        raise ValueError(f"n1 = n2 = {float(n1[same].ravel()[0])!r}: the two arcs need different load factors")
+        raise OptionError(f"n1 = n2 = {float(n1[same].ravel()[0])!r}: the two arcs need different load factors")
     dive = (n1 < 1.0) & (1.0 < n2) & (V1 < V2)
     climb = (n1 > 1.0) & (1.0 > n2) & (V1 > V2)
     bad = ~(dive | climb)
     if np.any(bad):
         i = np.flatnonzero(bad.ravel())[0]
-        raise ValueError(
+        raise OptionError(
             f"n1={n1.ravel()[i]!r}, n2={n2.ravel()[i]!r} with V1={V1.ravel()[i]!r}, V2={V2.ravel()[i]!r} m/s is "
             "neither a dive (n1 < 1 < n2 with V1 < V2) nor a climb (n1 > 1 > n2 with V1 > V2)")
     if not np.isfinite(omega_gamma):
-        raise ValueError(f"omega_gamma={omega_gamma!r} rad/s: expected a finite number")
+        raise OptionError(f"omega_gamma={omega_gamma!r} rad/s: expected a finite number")
     if radius is not None and not (np.all(np.isfinite(radius)) and np.all(np.asarray(radius) > 0)):
-        raise ValueError(f"radius={radius!r} m: expected a positive number (R + h at the transition), or None")
+        raise OptionError(f"radius={radius!r} m: expected a positive number (R + h at the transition), or None")
     if not (np.all(np.isfinite(g)) and np.all(np.asarray(g) > 0)):
-        raise ValueError(f"g={g!r} m/s2: expected a positive number")
+        raise OptionError(f"g={g!r} m/s2: expected a positive number")
     return V1, V2, n1, n2, gamma1, gamma2
 
 
@@ -141,7 +142,7 @@ def transition_speed(V1, V2, n1, n2, gamma1=0.0, gamma2=0.0, omega_gamma: float 
     300.0
     """
     if method not in ("eq19", "exact"):
-        raise ValueError(f"method={method!r}: expected 'eq19' or 'exact'")
+        raise OptionError(f"method={method!r}: expected 'eq19' or 'exact'")
     args = _check(V1, V2, n1, n2, gamma1, gamma2, omega_gamma, radius, g)
     if radius is not None:
         radius = np.asarray(radius, dtype=np.float64)

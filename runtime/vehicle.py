@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass, field
+from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
@@ -59,9 +60,10 @@ class Vehicle:
     model: VehicleModel = field(repr=False)
     provenance: dict = field(repr=False, default_factory=dict)
 
-    @property
+    @cached_property
     def sha256(self) -> str:
-        """SHA-256 of the normalised content: identifies the vehicle in tables."""
+        """SHA-256 of the normalised content: identifies the vehicle in tables (computed
+        once: a flight checks it against its table's and records it)."""
         return content_sha256(self.content)
 
     @property

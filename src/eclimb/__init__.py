@@ -13,7 +13,7 @@ from eclimb.runtime.earth import (
     speed_from_energy,
 )
 from eclimb.runtime.eom import STATE_NAMES, eom_rhs, forces
-from eclimb.runtime.errors import EclimbError, MissionError, SizingError, TableError, VehicleFileError
+from eclimb.runtime.errors import EclimbError, MissionError, OptionError, SizingError, TableError, VehicleFileError
 from eclimb.runtime.mission import Mission, default_mission, load_mission, shipped_missions
 from eclimb.runtime.sizing import Sizing, close_vehicle, load_sizing
 from eclimb.runtime.table import lookup, open_table
@@ -64,6 +64,7 @@ __all__ = [
     "Guidance",
     "Mission",
     "MissionError",
+    "OptionError",
     "Sizing",
     "SizingError",
     "TableError",

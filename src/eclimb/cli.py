@@ -12,7 +12,8 @@ import math
 import sys
 from typing import Sequence
 
-from eclimb import DEFAULT_VEHICLE, __version__
+from eclimb import DEFAULT_VEHICLE, EclimbError, __version__
+from eclimb.runtime.errors import OptionError
 from eclimb.runtime.vehicle import Vehicle, load_vehicle, shipped_vehicles
 
 
@@ -246,15 +247,15 @@ def _check_outputs(out, plot) -> None:
     from pathlib import Path
 
     if out is not None and out.suffix not in (".nc", ".csv"):
-        raise ValueError(f"--out {str(out)!r}: expected a .nc or .csv file")
+        raise OptionError(f"--out {str(out)!r}: expected a .nc or .csv file")
     for opt, path in (("--out", out), ("--plot", plot)):
         if path is not None and not (path.parent if str(path.parent) else Path(".")).is_dir():
-            raise ValueError(f"{opt} {str(path)!r}: folder {str(path.parent)!r} does not exist")
+            raise OptionError(f"{opt} {str(path)!r}: folder {str(path.parent)!r} does not exist")
     if plot is not None:
         import importlib.util
 
         if importlib.util.find_spec("matplotlib") is None:
-            raise ValueError("--plot needs matplotlib: pip install 'eclimb[plot]'")
+            raise OptionError("--plot needs matplotlib: pip install 'eclimb[plot]'")
 
 
 def _write_outputs(ds, out, plot, draw) -> list[str]:
@@ -295,10 +296,10 @@ def _fly_study(args: argparse.Namespace, guidance, grids: dict, out, plot) -> in
     from eclimb.runtime.study import fly_study, option, study_points
 
     if plot is not None:
-        raise ValueError(f"--plot {str(plot)!r}: draws one flight; a study flies {math.prod(g.size for g in grids.values())}"
+        raise OptionError(f"--plot {str(plot)!r}: draws one flight; a study flies {math.prod(g.size for g in grids.values())}"
                          " points (write them with --out, or give each option one value)")
     if args.trajectories and out is not None and out.suffix == ".csv":
-        raise ValueError(f"--out {str(out)!r} with --trajectories: a CSV file holds one row per point; "
+        raise OptionError(f"--out {str(out)!r} with --trajectories: a CSV file holds one row per point; "
                          "write the trajectories to a .nc file")
     swept = {k: v for k, v in grids.items() if v.size > 1}
     ds = fly_study(guidance, args.mission, args.n1, args.n2, transitions=args.transitions, scheduler=args.scheduler,
@@ -340,7 +341,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     plot = Path(args.plot) if args.plot else None
     _check_outputs(out, plot)
     if args.transitions == "track" and (args.n1 is not None or args.n2 is not None):
-        raise ValueError("--n1/--n2 with --transitions track: tracking flies no transition; "
+        raise OptionError("--n1/--n2 with --transitions track: tracking flies no transition; "
                          "drop --n1/--n2 or use --transitions auto/table")
     grids = _override_grids(args)
     guidance = Guidance(args.table, vehicle=args.vehicle)
@@ -532,9 +533,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # eclimb ... | head: the reader has gone; quietly, as Python's docs advise
         _stdout_to_devnull()
         return 128 + 13  # as if killed by SIGPIPE (what a shell reports for yes | head)
-    # ValueError: eclimb.EclimbError, the base of every domain error (a table, mission, vehicle or
-    # sizing file refused), and the plain ValueErrors of options checked where they are used
-    except (ValueError, OSError) as exc:
+    # eclimb.EclimbError: the base of every domain error (a table, mission, vehicle or sizing
+    # file refused, an option out of its range); any other exception is a defect, with its traceback
+    except (EclimbError, OSError) as exc:
         if args.debug:
             raise
         print(f"eclimb: error: {exc}", file=sys.stderr)

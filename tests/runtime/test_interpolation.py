@@ -399,9 +399,9 @@ def f4_table():
 def _lookup_refused(table, E, m, K, *fragments):
     import eclimb
 
-    with pytest.raises(ValueError) as info:
+    with pytest.raises(eclimb.OptionError) as info:
         eclimb.lookup(table, E, m, K)
-    assert type(info.value) is ValueError  # the table is fine: not a TableError
+    assert type(info.value) is eclimb.OptionError  # a query refused; the table is fine: not a TableError
     message = str(info.value)
     assert message.splitlines() == [message]
     assert message.startswith("lookup: ") and message.endswith(f"({table.attrs['path']})"), message
