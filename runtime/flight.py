@@ -658,8 +658,8 @@ def _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot):
         end = kept["rows"][-1]
         met = _meets_end(end, mission, target_V)
         rank = (0 if met else 1, end[R_COST] if met else kept["miss"])
-        if met and rank[1] + _ZOOM_BOUND_MARGIN * (end[R_COST] - kept["rows"][0, R_COST]) < bound:
-            bound = rank[1] + _ZOOM_BOUND_MARGIN * (end[R_COST] - kept["rows"][0, R_COST])
+        if met:  # the rows start at the recorded row just below E_z
+            bound = min(bound, end[R_COST] + _ZOOM_BOUND_MARGIN * (end[R_COST] - kept["rows"][0, R_COST]))
         if best is None or rank < best[0]:
             best = (rank, E_z, slope, kept, zoom, dict(zoom_pull=zoom[ZOOM_PULL], zoom_alpha_cap_deg=math.degrees(
                 zoom[ZOOM_ALPHA_CAP]), zoom_level=zoom[ZOOM_LEVEL], zoom_start_E=E_z, tried=len(cands)))
