@@ -34,7 +34,7 @@ def _node(table: xr.Dataset, axis: str, value: float) -> int:
     hit = np.flatnonzero(np.isclose(nodes, value, rtol=1e-12, atol=0.0))
     if hit.size != 1:
         raise OptionError(f"{axis}={show_value(value)}: expected one of the table's nodes "
-                         f"{', '.join(f'{x:g}' for x in nodes)}")
+                          f"{', '.join(f'{x:g}' for x in nodes)}")
     return int(hit[0])
 
 
@@ -83,7 +83,7 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
     slots = slots[np.argsort(col.jump_E.values[slots])]
     if not (isinstance(jump, (int, np.integer)) and 0 <= jump < slots.size):
         raise OptionError(f"jump={show_value(jump)}: expected 0..{slots.size - 1} (the column at {mass:g} kg, "
-                         f"K {K:g} has {slots.size} jump(s))")
+                          f"K {K:g} has {slots.size} jump(s))")
     slot = int(slots[jump])
     c = col.isel(jump=slot)
     n1_axis, n2_axis = table.n1.values, table.n2.values
@@ -104,7 +104,7 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
             status = int(c.transition_status[a[0], b[0]])
             if status != 0:
                 raise OptionError(f"pairs: {show_value(pair)}: the table does not fly it at this jump "
-                                 f"({TRANSITION_STATUS[status]})")
+                                  f"({TRANSITION_STATUS[status]})")
             index.append((int(a[0]), int(b[0])))
 
     flat = table.attrs["earth_model"] == "flat"

@@ -255,9 +255,9 @@ def check_table_size(sizes: dict, specs: dict, given: dict, v: Vehicle) -> None:
                        for n in ("energy", "mass", "K") if specs[n] is not None)
     gib = 2.0**30
     raise OptionError(f"{grids}: {sizes['energy']} x {sizes['mass']} x {sizes['K']} = {nodes:.4g} (energy, mass, K) "
-                     f"nodes, a table of {table / gib:.4g} GiB (a build holds it about {BUILD_MEMORY_FACTOR} times "
-                     f"over): expected at most {memory / BUILD_MEMORY_FACTOR / gib:.4g} GiB of table on this machine "
-                     f"({memory / gib:.4g} GiB of memory); use coarser grids")
+                      f"nodes, a table of {table / gib:.4g} GiB (a build holds it about {BUILD_MEMORY_FACTOR} times "
+                      f"over): expected at most {memory / BUILD_MEMORY_FACTOR / gib:.4g} GiB of table on this machine "
+                      f"({memory / gib:.4g} GiB of memory); use coarser grids")
 
 
 def _check_flyable(axis: str, n: int, spec, given: dict, v: Vehicle) -> None:
@@ -267,7 +267,7 @@ def _check_flyable(axis: str, n: int, spec, given: dict, v: Vehicle) -> None:
     unit = "m" if axis == "energy" else "kg"
     value = float(parse_grid(spec, axis)[0])
     raise OptionError(f"{_blame(axis, _spec_text(spec), given, v)}: axis {axis!r} has 1 node ({value:g} {unit}); "
-                     f"expected at least 2 to fly ({FLOWN_AXES[axis]})")
+                      f"expected at least 2 to fly ({FLOWN_AXES[axis]})")
 
 
 def _worker_dies_with(parent: int) -> None:
@@ -428,7 +428,7 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
         top = reachable_energy(pb, float(masses[0]))
         if top <= 0:
             raise OptionError(f"vehicle {v.name!r} has no feasible speed at any energy at {masses[0]:g} kg "
-                             f"({_blame('mass', m_text, given, v)})")
+                              f"({_blame('mass', m_text, given, v)})")
         e_spec = f"{min(500.0, top / 4)!r}:{top / 1.06!r}:{_GENERIC_ENERGY_POINTS}:log"
     energies, e_text = _grid(e_spec, "energy", given, v)
     what = _blame("energy", e_text, given, v)
@@ -437,8 +437,8 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
     top = reachable_energy(pb, float(masses[0]), float(Ks[0]), top=max(1.0e7, 2 * energies[-1]))
     if energies[-1] > top:
         raise OptionError(f"{what}: the grid reaches {energies[-1]:.6g} m, beyond what vehicle "
-                         f"{v.name!r} can reach (no feasible speed above about {top:.4g} m at {masses[0]:g} kg"
-                         f"{'' if given['mass'] else ', the lightest mass of its default mass grid'})")
+                          f"{v.name!r} can reach (no feasible speed above about {top:.4g} m at {masses[0]:g} kg"
+                          f"{'' if given['mass'] else ', the lightest mass of its default mass grid'})")
     client = _client(scheduler)
     pb_d = dask.delayed(pb, pure=True, traverse=False)
     e_d = dask.delayed(energies, pure=True, traverse=False)
@@ -616,7 +616,7 @@ def check_table_path(path: str | os.PathLike, option: str = "--out") -> Path:
         raise OptionError(f"{shown}: is a directory; expected a table file's path (such as {str(path / 'table.nc')!r})")
     if path.suffix != ".nc":
         raise OptionError(f"{shown}: expected a .nc file (a table is netCDF), got "
-                         f"{repr(path.suffix) if path.suffix else 'no'} suffix")
+                          f"{repr(path.suffix) if path.suffix else 'no'} suffix")
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise OptionError(f"{shown}: folder {str(folder)!r} does not exist")

@@ -664,7 +664,7 @@ def check_inputs(vehicle: Vehicle, E, m, K) -> None:
     bad = ~(np.isfinite(m) & (m >= lo) & (m <= hi))
     if bad.any():
         raise OptionError(f"m={float(m[bad].ravel()[0])!r} kg is outside the mass range of vehicle "
-                         f"{vehicle.name!r}: expected {lo:g} to {hi:g} kg")
+                          f"{vehicle.name!r}: expected {lo:g} to {hi:g} kg")
     bad = ~(np.isfinite(K) & (K >= 0.0))
     if bad.any():
         raise OptionError(f"K={float(K[bad].ravel()[0])!r} kg/m3 must be a finite number >= 0")

@@ -129,7 +129,7 @@ def set_dymos_guess(phase, trajectory, states: Mapping[str, str] | None = None,
     def values(var, target, what):
         if var not in trajectory.variables:
             raise OptionError(f"{what}: {var!r} is not a variable of the trajectory (it has: "
-                             f"{', '.join(sorted(map(str, trajectory.data_vars)))})")
+                              f"{', '.join(sorted(map(str, trajectory.data_vars)))})")
         da = trajectory[var]
         if da.dims != t_var.dims:
             raise OptionError(f"{what}: trajectory[{var!r}] has dims {da.dims}: expected {t_var.dims}, as t")
@@ -148,7 +148,8 @@ def set_dymos_guess(phase, trajectory, states: Mapping[str, str] | None = None,
         for name, var in names.items():
             if name not in options:
                 have = ", ".join(options) or "none"
-                raise OptionError(f"{kind} {name!r}: phase {_phase_name(phase)} has no such {kind} (its {kind}s: {have})")
+                raise OptionError(f"{kind} {name!r}: phase {_phase_name(phase)} has no such {kind} "
+                                  f"(its {kind}s: {have})")
             units = options[name]["units"]
             todo.append((kind, name, values(var, units, f"{kind} {name!r} (from {var!r})"), units))
 

@@ -22,10 +22,10 @@ from .constants import EARTH_RADIUS
 from .earth import energy_height_s
 from .eom import OBJECTIVES
 from .errors import MissionError, OptionError, TableError, show_value
-from .guidance import (BRANCH, BUFFER_FULL, DEPARTURE, END, PAIR_DEP, PAIR_N1, PAIR_OK, PHASES, R_ALPHA, R_COST, R_E, R_FLYING,
-                       R_GAMMA, R_H, R_M, R_PASSED, R_PHASE, R_T, R_V, R_VOLUME, RECORD_COLUMNS, REJOIN, STATE,
-                       STOP_REASONS, TERMINAL, ZOOM_ALPHA_CAP, ZOOM_GAMMA, ZOOM_H, ZOOM_LEVEL, ZOOM_PULL, ZOOM_REAIM,
-                       ZOOM_SIZE, Guide, Params, energy_state_prediction, fly_segment, guide_at, jump_at,
+from .guidance import (BRANCH, BUFFER_FULL, DEPARTURE, END, PAIR_DEP, PAIR_N1, PAIR_OK, PHASES, R_ALPHA, R_COST,
+                       R_E, R_FLYING, R_GAMMA, R_H, R_M, R_PASSED, R_PHASE, R_T, R_V, R_VOLUME, RECORD_COLUMNS, REJOIN,
+                       STATE, STOP_REASONS, TERMINAL, ZOOM_ALPHA_CAP, ZOOM_GAMMA, ZOOM_H, ZOOM_LEVEL, ZOOM_PULL,
+                       ZOOM_REAIM, ZOOM_SIZE, Guide, Params, energy_state_prediction, fly_segment, guide_at, jump_at,
                        next_jump)
 from .guide import Guidance, _pair_index
 from .mission import Mission, default_mission, load_mission
@@ -751,8 +751,8 @@ def _summary(job: _Job, rec: np.ndarray, status: str, oot: int, E_end: float, es
 
 def _columns(job: _Job, rec: np.ndarray) -> dict:
     """Trajectory variables from the records."""
-    data = {name: rec[:, RECORD_COLUMNS.index(name)] for name in ("h", "V", "gamma", "m", "E", "mach", "alpha", "pi_a", "pi_r",
-                                                          "n", "q", "range", "fuel_volume_used", "cost")}
+    data = {name: rec[:, RECORD_COLUMNS.index(name)] for name in ("h", "V", "gamma", "m", "E", "mach", "alpha", "pi_a",
+                                                                  "pi_r", "n", "q", "range", "fuel_volume_used", "cost")}
     data["fuel_used"] = job.mission.start.mass_kg - data["m"]
     data["phase"] = rec[:, R_PHASE].astype(np.int8)
     return data

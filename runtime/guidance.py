@@ -731,9 +731,9 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
         _write_row(rec, k, t, y, E, alpha, pa, pr, fo_k1, phase, gd[8], passed, flying)
         k += 1
         # the earliest event within the step is landed on with a partial step
-        event, frac, E_target, slot = _step_event(g, p, phase, passed, flying, m, E,
-                                                  energy_height_s(ynew[0], ynew[1], p.radius, p.flat_earth), E_stop, gamma,
-                                                  ynew[2], zoom, pushing)
+        E_new = energy_height_s(ynew[0], ynew[1], p.radius, p.flat_earth)
+        event, frac, E_target, slot = _step_event(g, p, phase, passed, flying, m, E, E_new, E_stop, gamma, ynew[2],
+                                                  zoom, pushing)
         if event == _EVENT_TERMINAL:
             frac = min(max(frac, 0.0), 1.0)
             _rk4(y, alpha, pa, pr, model, atm, p, dt * frac, k1, k2, k3, k4, tmp, ynew)

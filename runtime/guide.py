@@ -40,7 +40,7 @@ def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
         hit = np.flatnonzero(np.isclose(grid, float(value), rtol=0, atol=1e-9))
         if hit.size == 0:
             raise OptionError(f"{name}={value!r} is not a tabulated load factor; the table has "
-                             f"{', '.join(f'{x:g}' for x in grid)} (dives; a climb flies the swapped pair)")
+                              f"{', '.join(f'{x:g}' for x in grid)} (dives; a climb flies the swapped pair)")
         out.append(int(hit[0]))
     return out[0], out[1]
 

@@ -82,7 +82,7 @@ def _guidance(table, vehicle) -> Guidance:
         return prepared_guidance(table, vehicle)
     if vehicle is not None:
         raise OptionError(f"vehicle={show_value(vehicle)}: the table is a Guidance, which has its vehicle already; "
-                         "pass vehicle= to Guidance(table, vehicle=...) instead")
+                          "pass vehicle= to Guidance(table, vehicle=...) instead")
     return table
 
 

@@ -373,7 +373,7 @@ def _client(scheduler):
         return scheduler, False
     if not isinstance(scheduler, str):
         raise OptionError(f"scheduler={show_value(scheduler)}: expected an address such as tcp://host:8786 or a "
-                         "distributed.Client")
+                          "distributed.Client")
     try:
         return Client(scheduler, timeout="5s"), True
     except (OSError, TimeoutError) as exc:

@@ -518,7 +518,7 @@ def lookup(table: xr.Dataset, E, m, K=0.0,
     for name in wanted:
         if not (isinstance(name, str) and LAYOUT.get(name) == BRANCH_DIMS):
             raise OptionError(f"lookup: variables: {show_value(name)} is not a branch variable of the table; expected "
-                             f"some of {', '.join(n for n, d in LAYOUT.items() if d == BRANCH_DIMS)}")
+                              f"some of {', '.join(n for n, d in LAYOUT.items() if d == BRANCH_DIMS)}")
     E, m, K = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (E, m, K)))
     shape = E.shape
     where = table.attrs.get("path", "<table>")
@@ -619,14 +619,14 @@ def _check_query(arg: str, q: np.ndarray, axis: np.ndarray, what: str, unit: str
     if bad.size:
         i = int(bad[0])
         raise OptionError(f"lookup: {label(i)}={show_value(flat[i])}: expected a finite value within the table's "
-                         f"{what} {axis[0]:g}..{axis[-1]:g} {unit} ({where})")
+                          f"{what} {axis[0]:g}..{axis[-1]:g} {unit} ({where})")
     tol = 1e-9 * max(abs(axis[0]), abs(axis[-1]), 1.0)
     bad = np.flatnonzero((flat < axis[0] - tol) | (flat > axis[-1] + tol))
     if bad.size:
         i = int(bad[0])
         only = " (the table's one node: it answers there only)" if axis.size == 1 else ""
         raise OptionError(f"lookup: {label(i)}={show_value(flat[i])}: outside the table's {what} "
-                         f"{axis[0]:g}..{axis[-1]:g} {unit}{only} ({where})")
+                          f"{axis[0]:g}..{axis[-1]:g} {unit}{only} ({where})")
 
 def _column_values(arrays, names, E, energy, jj, kk, Ebar_q, jE):
     """Values on column (jj, kk) of the maximum the query is on, interpolated in E.

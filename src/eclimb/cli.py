@@ -296,11 +296,12 @@ def _fly_study(args: argparse.Namespace, guidance, grids: dict, out, plot) -> in
     from eclimb.runtime.study import fly_study, option, study_points
 
     if plot is not None:
-        raise OptionError(f"--plot {str(plot)!r}: draws one flight; a study flies {math.prod(g.size for g in grids.values())}"
-                         " points (write them with --out, or give each option one value)")
+        points = math.prod(g.size for g in grids.values())
+        raise OptionError(f"--plot {str(plot)!r}: draws one flight; a study flies {points}"
+                          " points (write them with --out, or give each option one value)")
     if args.trajectories and out is not None and out.suffix == ".csv":
         raise OptionError(f"--out {str(out)!r} with --trajectories: a CSV file holds one row per point; "
-                         "write the trajectories to a .nc file")
+                          "write the trajectories to a .nc file")
     swept = {k: v for k, v in grids.items() if v.size > 1}
     ds = fly_study(guidance, args.mission, args.n1, args.n2, transitions=args.transitions, scheduler=args.scheduler,
                    trajectories=args.trajectories, **{k: (v if v.size > 1 else float(v[0])) for k, v in grids.items()})
@@ -342,7 +343,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     _check_outputs(out, plot)
     if args.transitions == "track" and (args.n1 is not None or args.n2 is not None):
         raise OptionError("--n1/--n2 with --transitions track: tracking flies no transition; "
-                         "drop --n1/--n2 or use --transitions auto/table")
+                          "drop --n1/--n2 or use --transitions auto/table")
     grids = _override_grids(args)
     guidance = Guidance(args.table, vehicle=args.vehicle)
     if any(v.size > 1 for v in grids.values()):
