@@ -61,7 +61,7 @@ DEFAULT_SETTINGS = {
     "golden_iterations": 26,  # on a two-cell bracket: V to about 1e-8 relative
     "edge_iterations": 22,  # bisection onto a constraint edge inside one cell
     "same_maximum_rtol": 2e-3,  # two refined maxima closer than this in V are one maximum
-    "jump_rtol": 2e-7,  # bisection of a jump energy, relative in E
+    "jump_rtol": 2e-7,  # final bracket of a jump energy, relative in E
     "jump_window_points": 41,  # grid over each tracked branch's window of speeds
     "jump_slope_altitude_step": 100.0,  # [m] half-width in altitude of the stencil of a branch slope at a jump
     "energy_block": 64,  # energies per task of a table build

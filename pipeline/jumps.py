@@ -4,10 +4,11 @@ A jump is an energy Ē at which the global maximiser over V switches between two
 separated local maxima (one of which may sit on a constraint edge, Fig. 10). On the
 table's energy grid a jump shows as a swap: the best maximum after the cell is the
 continuation of the second-best before it, or the best before it continues as the
-second-best after it. Each swap is refined by bisection on E until the two maxima,
-each tracked in its own window of speeds, are equal (relative tolerance 1e-6 in Ē
-by default); if one maximum ceases to exist inside the cell (it runs into the edge of
-the feasible set), the refinement converges on that energy instead.
+second-best after it. Each swap is refined by a bracketing root find on E (Illinois,
+:func:`_bracketed_root`) until the two maxima, each tracked in its own window of
+speeds, are equal (a final bracket of ``jump_rtol``, 2e-7 of Ē, by default); if one
+maximum ceases to exist inside the cell (it runs into the edge of the feasible set),
+the refinement converges on that energy instead.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 from ..runtime.constants import G_STANDARD
 from ..runtime.schema import JUMP_KINDS
-from .energy_state import Problem, _altitude, _eval_J, branch_values, maximise, speed_range
+from .energy_state import Maxima, Problem, _altitude, _eval_J, branch_values, maximise, speed_range
 
 __all__ = ["JUMP_KINDS", "Jumps", "find_jump_cells", "refine_jumps"]
 
@@ -75,6 +76,80 @@ def _track(pb: Problem, E, m, K, V_guess, half_width, settings):
     lo = np.clip(V_guess - half_width, lo_r, hi_r)
     hi = np.clip(V_guess + half_width, lo_r, hi_r)
     return maximise(pb, E, m, K, lo, hi, settings, n_grid=settings["jump_window_points"], window=True)
+
+
+def _track_pair(pb: Problem, EA, EB, m, K, VA, VB, half_width, settings) -> tuple[Maxima, Maxima]:
+    """Two tracked branches, A at ``EA`` around ``VA`` and B at ``EB`` around ``VB``, in one
+    :func:`_track` call (the points are independent; one call halves the per-call cost of
+    the many small array operations)."""
+    n = EA.size
+    mx = _track(pb, np.concatenate([EA, EB]), np.concatenate([m, m]), np.concatenate([K, K]),
+                np.concatenate([VA, VB]), np.concatenate([half_width, half_width]), settings)
+    return Maxima(*(x[:n] for x in mx)), Maxima(*(x[n:] for x in mx))
+
+
+#: Most iterations of :func:`_bracketed_root` (bisection from any double-precision bracket
+#: reaches adjacent numbers in fewer).
+_ROOT_ITERATIONS = 64
+
+
+def _bracketed_root(f, a: np.ndarray, b: np.ndarray, rtol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Shrink brackets [a, b] of sign changes of ``f`` (positive at a) to ``b − a ≤ rtol |b|``.
+
+    Illinois (regula falsi whose retained end has its value halved when the same end is
+    kept twice running), vectorised over lanes, each with its own bracket; lanes that
+    have converged are no longer evaluated. A new point stays at least ``rtol |b| / 2``
+    inside the bracket, so that once the secant lands within that distance of the root
+    the next point crosses it and the bracket closes. Where the secant cannot be drawn
+    (a value at an end that is not finite, or no sign change between the ends) the lane
+    bisects, and it bisects once whenever three points have not halved its bracket. As
+    in plain bisection, a point where ``f > 0`` is False (negative, −inf or NaN)
+    becomes the upper end ``b``; one where ``f`` is exactly zero becomes both ends.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(E, lane) -> ndarray``: the function at points ``E`` of the lanes ``lane``
+        (integer indices into ``a``; a lane may appear more than once).
+    a, b : ndarray, shape (n,)
+        Lower and upper ends of the brackets, ``a < b``. [m]
+    rtol : float
+        Relative width of the final brackets. [1]
+
+    Returns
+    -------
+    a, b : ndarray, shape (n,)
+        The final brackets. [m]
+    """
+    a, b = a.copy(), b.copy()
+    n = a.size
+    lanes = np.arange(n)
+    ends = f(np.concatenate([a, b]), np.concatenate([lanes, lanes]))
+    fa, fb = ends[:n].copy(), ends[n:].copy()
+    kept = np.zeros(n, dtype=np.int8)  # the end moved last: +1 a, -1 b
+    ref_width = b - a  # the width the bracket has to halve from
+    since = np.zeros(n, dtype=np.int64)  # points since it last did
+    for _ in range(_ROOT_ITERATIONS):
+        i = np.flatnonzero(b - a > rtol * np.abs(b))
+        if i.size == 0:
+            break
+        ai, bi, fai, fbi = a[i], b[i], fa[i], fb[i]
+        step = 0.5 * rtol * np.abs(bi)
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            secant = (fai > 0.0) & (fbi < 0.0) & np.isfinite(fai) & np.isfinite(fbi) & (since[i] < 3)
+            c = np.where(secant, np.clip(bi - fbi * (bi - ai) / (fbi - fai), ai + step, bi - step), 0.5 * (ai + bi))
+        g = f(c, i)
+        ahead = g > 0.0  # the root is above c
+        # Illinois: the end kept a second time running has its value halved
+        fa[i] = np.where(ahead, g, np.where(kept[i] == -1, 0.5 * fai, fai))
+        fb[i] = np.where(ahead, np.where(kept[i] == 1, 0.5 * fbi, fbi), g)
+        a[i] = np.where(g >= 0.0, c, ai)  # a root hit exactly closes the bracket on it
+        b[i] = np.where(ahead, bi, c)
+        kept[i] = np.where(ahead, 1, -1)
+        halved = b[i] - a[i] <= 0.5 * ref_width[i]
+        ref_width[i] = np.where(halved | ~secant, b[i] - a[i], ref_width[i])
+        since[i] = np.where(halved | ~secant, 0, since[i] + 1)
+    return a, b
 
 
 def _altitude_slope(pb: Problem, E, V, dV_dE):
@@ -182,49 +257,39 @@ def refine_jumps(pb: Problem, energy: np.ndarray, column: np.ndarray, cell: np.n
     sA = np.where(np.isfinite(sA) & (cell > 0), sA, 0.0)
     sB = np.where(np.isfinite(sB) & (cell + 2 < n_e), sB, 0.0)
 
-    def guess_A(E):
-        return VA + sA * (E - Ea)
+    def guess_A(E, lane):
+        return VA[lane] + sA[lane] * (E - Ea[lane])
 
-    def guess_B(E):
-        return VB + sB * (E - Eb)
+    def guess_B(E, lane):
+        return VB[lane] + sB[lane] * (E - Eb[lane])
 
     mid = 0.5 * (a + b)
-    half = 0.45 * np.abs(guess_B(mid) - guess_A(mid))
+    every = np.arange(n)
+    half = 0.45 * np.abs(guess_B(mid, every) - guess_A(mid, every))
 
-    def gap(E):
-        JA = _track(pb, E, m, k, guess_A(E), half, settings).J[:, 0]
-        JB = _track(pb, E, m, k, guess_B(E), half, settings).J[:, 0]
+    def gap(E, lane):
+        """J_A − J_B at energies ``E`` of the jumps ``lane`` (both maxima in one call)."""
+        both = _track_pair(pb, E, E, m[lane], k[lane], guess_A(E, lane), guess_B(E, lane), half[lane], settings)
         with np.errstate(invalid="ignore"):
-            return JA - JB
+            return both[0].J[:, 0] - both[1].J[:, 0]
 
-    # Bisection: the maxima are equal (or A ceases to exist) between a and b.
-    tol = settings["jump_rtol"]
-    for _ in range(64):
-        if np.all(b - a <= tol * np.abs(b)):
-            break
-        c = 0.5 * (a + b)
-        g = gap(c)
-        ahead = g > 0.0  # A still the better: the jump is above c
-        a = np.where(ahead, c, a)
-        b = np.where(ahead, b, c)
+    # The maxima are equal (or A ceases to exist) between a and b.
+    a, b = _bracketed_root(gap, a, b, settings["jump_rtol"])
     Ebar = 0.5 * (a + b)
-    mxA = _track(pb, Ebar, m, k, guess_A(Ebar), half, settings)
-    mxB = _track(pb, Ebar, m, k, guess_B(Ebar), half, settings)
+    mxA, mxB = _track_pair(pb, Ebar, Ebar, m, k, guess_A(Ebar, every), guess_B(Ebar, every), half, settings)
     # A maximum that ceases to exist inside the cell (or appears in it) is taken on its
     # own side of the final bracket, at most jump_rtol away from Ē.
     EA = np.where(np.isnan(mxA.V[:, 0]), a, Ebar)
     EB = np.where(np.isnan(mxB.V[:, 0]), b, Ebar)
-    if np.any(EA != Ebar):
-        mxA = _track(pb, EA, m, k, guess_A(EA), half, settings)
-    if np.any(EB != Ebar):
-        mxB = _track(pb, EB, m, k, guess_B(EB), half, settings)
+    if np.any(EA != Ebar) or np.any(EB != Ebar):
+        mxA, mxB = _track_pair(pb, EA, EB, m, k, guess_A(EA, every), guess_B(EB, every), half, settings)
     # Branch slopes dh*/dE, each on its own side of the jump (see _branch_slope).
     vA = branch_values(pb, EA, m, k, mxA, settings)
     vB = branch_values(pb, EB, m, k, mxB, settings)
     h1, h2 = vA["h"][:, 0], vB["h"][:, 0]
     V1, V2 = mxA.V[:, 0], mxB.V[:, 0]
-    VA_bar = np.where(np.isnan(V1), guess_A(EA), V1)
-    VB_bar = np.where(np.isnan(V2), guess_B(EB), V2)
+    VA_bar = np.where(np.isnan(V1), guess_A(EA, every), V1)
+    VB_bar = np.where(np.isnan(V2), guess_B(EB, every), V2)
     s1 = _branch_slope(pb, EA, m, k, mxA, -1, VA_bar, sA, half, settings) * vA["P"][:, 0] / V1
     s2 = _branch_slope(pb, EB, m, k, mxB, 1, VB_bar, sB, half, settings) * vB["P"][:, 0] / V2
     # |sin γ| > 1: the branch's path is steeper than vertical, γ does not exist (NaN)

@@ -145,3 +145,42 @@ def test_branch_slope_is_well_conditioned(name, side, transonic_jumps, atmospher
     base = _slope_at_jump(name, transonic_jumps, atmosphere, side)
     for shift in (-1e-5, 1e-5):
         assert _slope_at_jump(name, transonic_jumps, atmosphere, side, V_shift=shift) == pytest.approx(base, rel=1e-7)
+
+
+def _counted(f):
+    """``f(E, lane)`` that also counts the points it is asked for, per lane."""
+    calls = []
+
+    def g(E, lane):
+        calls.append(np.bincount(lane, minlength=3))
+        return f(E, lane)
+
+    return g, calls
+
+
+def test_bracketed_root_converges_superlinearly_to_the_bracket_width():
+    """Three smooth lanes (roots near either end and in the middle): each bracket closes
+    to ``rtol |b|`` around its root in a handful of points, where bisection from a
+    126 m cell at 1e4 m needs 16."""
+    from eclimb.pipeline.jumps import _bracketed_root
+
+    root = np.array([10000.3, 10063.0, 10125.9])
+    f, calls = _counted(lambda E, lane: np.tanh((root[lane] - E) / 40.0) + 0.01 * (root[lane] - E))
+    a, b = _bracketed_root(f, np.full(3, 10000.0), np.full(3, 10126.0), 2e-7)
+    assert np.all(b - a <= 2e-7 * b) and np.all((a <= root) & (root <= b))
+    assert np.sum(calls, axis=0).max() <= 8
+
+
+def test_bracketed_root_treats_a_missing_maximum_as_bisection_did():
+    """Above 10 050 m the first maximum does not exist (its J is −inf: the gap is −inf,
+    or NaN where both are missing): those points are upper ends, and the bracket
+    closes on where it ends, as with plain bisection."""
+    from eclimb.pipeline.jumps import _bracketed_root
+
+    def gap(E, lane):
+        g = np.where(E > 10050.0, -np.inf, 1.0 + 1e-3 * (10100.0 - E))
+        return np.where((lane == 1) & (E > 10050.0), np.nan, g)
+
+    a, b = _bracketed_root(gap, np.full(3, 10000.0), np.full(3, 10126.0), 2e-7)
+    assert np.all(b - a <= 2e-7 * b)
+    assert np.all((a <= 10050.0) & (10050.0 <= b))
