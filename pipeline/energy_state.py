@@ -8,25 +8,28 @@ from a grid search and a bracketed refinement of every local maximum: golden sec
 inside, bisection onto the edge of the feasible set where a constraint binds. The best
 two separated maxima are kept (``branch`` 0 and 1).
 
-Everything here works on whole arrays of points at once; the only Python loops are over
-iterations of the root finders and over the (at most three) vertices.
+Everything here works on whole arrays of points at once: the values at a speed and a
+vertex are one compiled loop over the runtime's one-point kernels (:func:`_values_loop`),
+and the only Python loops are over iterations of the root finders and over the (at most
+three) vertices.
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 import xarray as xr
 
-from eclimb.runtime.aerodynamics import aerodynamic_coefficients, stagnation_heating
+from eclimb.runtime.aerodynamics import aero_s, stagnation_heating_s
 from eclimb.runtime.alpha import lowest_alpha_root_s, normal_force_terms_s
-from eclimb.runtime.atmosphere import Atmosphere, AtmosphereTable, atmosphere_state
+from eclimb.runtime.atmosphere import Atmosphere, AtmosphereTable, atmosphere_s
 from eclimb.runtime.constants import EARTH_RADIUS, G_STANDARD
-from eclimb.runtime.earth import gravity
+from eclimb.runtime.earth import gravity, gravity_s
 from eclimb.runtime.eom import OBJECTIVES
-from eclimb.runtime.jit import jit
-from eclimb.runtime.propulsion import airbreather_max_thrust, duct_pressure, rocket_max_thrust
+from eclimb.runtime.jit import flat_inputs, jit
+from eclimb.runtime.propulsion import airbreather_s, duct_pressure_s, rocket_s
 from eclimb.runtime.vehicle import Vehicle
 from eclimb.runtime.vehicle_model import VehicleModel
 from eclimb.runtime.schema import BRANCH_VARIABLES, CONSTRAINTS, flag_attrs
@@ -226,40 +229,74 @@ class VertexValues(NamedTuple):
     code: np.ndarray  #: 0 feasible, else the CONSTRAINTS code that is violated
 
 
+_GROUND, _ALTITUDE_MAX, _MACH_MAX, _Q_MAX, _HEATING, _AB_MACH_MAX, _Q_MIN, _DUCT, _ALPHA_LIMIT, _NO_POWER = (
+    _CODE[name] for name in ("ground", "altitude_max", "mach_max", "q_max", "heating", "airbreather_mach_max",
+                             "q_min", "duct", "alpha_limit", "no_excess_power"))
+
+
+@jit
+def _values_loop(model, atm_table, E, V, m, pi_a, pi_r, radius, flat_earth, omega_gamma, scan_step, iterations,
+                 out, code):
+    """:func:`_values` at every point: ``out`` (9, N) receives h, α, M, q, T_V, D, P, β_a, β_r
+    (the fields of :class:`VertexValues`), ``code`` (N,) the first constraint violated."""
+    for k in range(E.shape[0]):
+        Ek, Vk, mk, pa, pr = E[k], V[k], m[k], pi_a[k], pi_r[k]
+        y = Ek - Vk * Vk / (2.0 * G_STANDARD)  # Eq. 2, as _altitude
+        h = y if flat_earth else y * radius / (radius - y)
+        g = gravity_s(h, radius, flat_earth)
+        need = mk * g if flat_earth else mk * (g - Vk * Vk / (radius + h) - 2.0 * omega_gamma * Vk)  # Eq. 7
+        mach, q_s, t_a0, t_a1, t_r0 = normal_force_terms_s(model, atm_table, h, Vk, pa, pr)
+        alpha = lowest_alpha_root_s(model, mach, q_s, t_a0, t_a1, t_r0, need, scan_step, iterations,
+                                    ALPHA_ROOT_TOLERANCE)
+        temperature, pressure, density, sound = atmosphere_s(atm_table, h)
+        mach = Vk / sound
+        q = 0.5 * density * Vk * Vk
+        a = 0.0 if math.isnan(alpha) else alpha
+        cd = aero_s(model, mach, a)[1]
+        D = q * model.area * cd
+        t_a, b_a = airbreather_s(model, mach, Vk, h, a, temperature, pressure, density, sound)
+        t_r, b_r = rocket_s(model, pressure)
+        T_V = model.thrust_vector_factor * (pa * t_a * math.cos(a + model.ab_offset)
+                                            + pr * t_r * math.cos(a + model.rk_offset))
+        P = Vk * (T_V - D) / (mk * G_STANDARD)
+        breathing = pa > 0.0
+        c = 0
+        if h < -1e-9 * max(Ek, 1.0):
+            c = _GROUND
+        elif h > model.altitude_max * (1 + 1e-12) + 1e-9:
+            c = _ALTITUDE_MAX
+        elif mach > model.mach_max:
+            c = _MACH_MAX
+        elif q > model.q_max:
+            c = _Q_MAX
+        elif stagnation_heating_s(model, density, Vk) > model.heat_limit:
+            c = _HEATING
+        elif breathing and mach > model.ab_mach_max:
+            c = _AB_MACH_MAX
+        elif breathing and mach >= model.q_min_mach and q < model.q_min:
+            c = _Q_MIN
+        elif breathing and duct_pressure_s(model, mach, pressure) > model.duct_limit:
+            c = _DUCT
+        elif math.isnan(alpha):
+            c = _ALPHA_LIMIT
+        elif not P > 0.0:
+            c = _NO_POWER
+        out[0, k], out[1, k], out[2, k], out[3, k], out[4, k] = h, alpha, mach, q, T_V
+        out[5, k], out[6, k], out[7, k], out[8, k] = D, P, pa * b_a, pr * b_r
+        code[k] = c
+
+
 def _values(pb: Problem, E, V, m, pi_a, pi_r, settings) -> VertexValues:
-    model = pb.model
-    E, V, m, pi_a, pi_r = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (E, V, m, pi_a, pi_r)))
-    h = _altitude(pb, E, V)
-    alpha = solve_alpha(pb, h, V, m, pi_a, pi_r, scan_step=settings["alpha_scan_step"],
-                        iterations=settings["alpha_iterations"])
-    atm = atmosphere_state(pb.atmosphere, h)
-    mach = V / atm.speed_of_sound
-    q = 0.5 * atm.density * V * V
-    a = np.where(np.isnan(alpha), 0.0, alpha)
-    cl, cd = aerodynamic_coefficients(model, mach, a)
-    D = q * model.area * cd
-    t_a, b_a = airbreather_max_thrust(model, mach, V, h, a, atm)
-    t_r, b_r = rocket_max_thrust(model, atm.pressure)
-    fv = model.thrust_vector_factor
-    T_V = fv * (pi_a * t_a * np.cos(a + model.ab_offset) + pi_r * t_r * np.cos(a + model.rk_offset))
-    P = V * (T_V - D) / (m * G_STANDARD)
-    code = np.zeros(E.shape, dtype=np.int8)
-
-    def mark(cond, name):
-        np.copyto(code, np.int8(_CODE[name]), where=(code == 0) & cond)
-
-    breathing = pi_a > 0.0
-    mark(h < -1e-9 * np.maximum(E, 1.0), "ground")
-    mark(h > model.altitude_max * (1 + 1e-12) + 1e-9, "altitude_max")
-    mark(mach > model.mach_max, "mach_max")
-    mark(q > model.q_max, "q_max")
-    mark(stagnation_heating(model, atm.density, V) > model.heat_limit, "heating")
-    mark(breathing & (mach > model.ab_mach_max), "airbreather_mach_max")
-    mark(breathing & (mach >= model.q_min_mach) & (q < model.q_min), "q_min")
-    mark(breathing & (duct_pressure(model, mach, atm.pressure) > model.duct_limit), "duct")
-    mark(np.isnan(alpha), "alpha_limit")
-    mark(~(P > 0.0), "no_excess_power")
-    return VertexValues(h, alpha, mach, q, T_V, D, P, pi_a * b_a, pi_r * b_r, code)
+    """h, α (Eq. 7), M, q, forces, P and flows at energies E, speeds V, masses m and
+    throttles (π_a, π_r) (broadcast together), with the first constraint each violates:
+    one compiled loop (:func:`_values_loop`)."""
+    shape, flat = flat_inputs(E, V, m, pi_a, pi_r)
+    n = flat[0].shape[0]
+    out = np.empty((9, n))
+    code = np.empty(n, dtype=np.int8)
+    _values_loop(pb.model, pb.atmosphere, *flat, pb.radius, pb.flat_earth, pb.omega_gamma,
+                 float(settings["alpha_scan_step"]), int(settings["alpha_iterations"]), out, code)
+    return VertexValues(*out.reshape((9,) + shape), code.reshape(shape))
 
 
 def _weights(model: VehicleModel, K):

@@ -4,10 +4,12 @@ The coefficients have one implementation, the compiled kernels :func:`aero_s` an
 :func:`lift_coefficient_s` (one point, on a :class:`~.vehicle_model.VehicleModel`),
 which the flight integrator and the α solvers call directly;
 :func:`aerodynamic_coefficients`, which takes arrays, is a compiled loop over
-:func:`aero_s`.
+:func:`aero_s`; :func:`stagnation_heating` one over :func:`stagnation_heating_s`.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -15,7 +17,7 @@ from .interpolation import interp1d_s, interp2d_s
 from .jit import flat_inputs, jit, kernel
 from .vehicle_model import AERO_TABLE, VehicleModel
 
-__all__ = ["aero_s", "lift_coefficient_s", "aerodynamic_coefficients", "stagnation_heating"]
+__all__ = ["aero_s", "lift_coefficient_s", "stagnation_heating_s", "aerodynamic_coefficients", "stagnation_heating"]
 
 
 @kernel
@@ -72,8 +74,22 @@ def aerodynamic_coefficients(model: VehicleModel, mach, alpha) -> tuple[np.ndarr
     return cl, cd
 
 
+@kernel
+def stagnation_heating_s(model: VehicleModel, density: float, V: float) -> float:
+    """Heat flux [W m-2] at one (density [kg m-3], speed [m s-1]): the kernel of
+    :func:`stagnation_heating`."""
+    return model.heat_constant * math.sqrt(density / model.heat_nose_radius) * V**3
+
+
+@jit
+def _heating_loop(model: VehicleModel, density: np.ndarray, V: np.ndarray, out: np.ndarray) -> None:
+    for k in range(density.shape[0]):
+        out[k] = stagnation_heating_s(model, density[k], V[k])
+
+
 def stagnation_heating(model: VehicleModel, density, V) -> np.ndarray:
-    """Sutton–Graves stagnation-point convective heat flux ``q̇ = k √(ρ/r_n) V³`` (METHOD §6).
+    """Sutton–Graves stagnation-point convective heat flux ``q̇ = k √(ρ/r_n) V³`` (METHOD §6):
+    :func:`stagnation_heating_s` at every point.
 
     Parameters
     ----------
@@ -88,5 +104,7 @@ def stagnation_heating(model: VehicleModel, density, V) -> np.ndarray:
     ndarray
         Heat flux; zero for a vehicle without a heating limit. [W m-2]
     """
-    V = np.asarray(V, dtype=np.float64)
-    return model.heat_constant * np.sqrt(np.asarray(density) / model.heat_nose_radius) * V**3
+    shape, (fd, fv) = flat_inputs(density, V)
+    out = np.empty(fd.shape[0])
+    _heating_loop(model, fd, fv, out)
+    return out.reshape(shape)

@@ -3,7 +3,8 @@
 Thrust and flows have one implementation, the compiled kernels :func:`airbreather_s`
 and :func:`rocket_s` (one point, on a :class:`~.vehicle_model.VehicleModel`), which the
 flight integrator and the α solvers call directly; :func:`airbreather_max_thrust` and
-:func:`rocket_max_thrust`, which take arrays, are compiled loops over them.
+:func:`rocket_max_thrust`, which take arrays, are compiled loops over them; so is
+:func:`duct_pressure` over :func:`duct_pressure_s`.
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ from .interpolation import _clip_s, interp1d_s, interp2d_s
 from .jit import flat_inputs, jit, kernel
 from .vehicle_model import AIRBREATHER_THRUST_TABLE, NONE, VehicleModel
 
-__all__ = ["airbreather_s", "rocket_s", "airbreather_max_thrust", "rocket_max_thrust", "duct_pressure"]
+__all__ = ["airbreather_s", "rocket_s", "duct_pressure_s", "airbreather_max_thrust", "rocket_max_thrust",
+           "duct_pressure"]
 
 
 @kernel
@@ -160,8 +162,25 @@ def rocket_max_thrust(model: VehicleModel, pressure) -> tuple[np.ndarray, np.nda
     return thrust, flow
 
 
+@kernel
+def duct_pressure_s(model: VehicleModel, mach: float, pressure: float) -> float:
+    """Combustor-entry pressure [Pa] at one (Mach [1], ambient pressure [Pa]): the kernel
+    of :func:`duct_pressure`."""
+    g = model.duct_gamma
+    psi = np.minimum(1.0 + 0.5 * (g - 1.0) * mach * mach, model.duct_psi_max)  # NaN stays NaN
+    eta = model.duct_efficiency
+    return pressure * (psi / (psi * (1.0 - eta) + eta)) ** (g / (g - 1.0))
+
+
+@jit
+def _duct_loop(model, mach, pressure, out):
+    for k in range(mach.shape[0]):
+        out[k] = duct_pressure_s(model, mach[k], pressure[k])
+
+
 def duct_pressure(model: VehicleModel, mach, pressure) -> np.ndarray:
-    """Combustor-entry pressure of the air-breather (METHOD §6).
+    """Combustor-entry pressure of the air-breather (METHOD §6): :func:`duct_pressure_s`
+    at every point.
 
     Parameters
     ----------
@@ -178,8 +197,7 @@ def duct_pressure(model: VehicleModel, mach, pressure) -> np.ndarray:
         (Heiser & Pratt's inlet compression relation). Equal to p∞ for a vehicle
         without a duct-pressure limit (whose limit is then infinite). [Pa]
     """
-    mach = np.asarray(mach, dtype=np.float64)
-    g = model.duct_gamma
-    psi = np.minimum(1.0 + 0.5 * (g - 1.0) * mach * mach, model.duct_psi_max)
-    eta = model.duct_efficiency
-    return np.asarray(pressure) * (psi / (psi * (1.0 - eta) + eta)) ** (g / (g - 1.0))
+    shape, (fm, fp) = flat_inputs(mach, pressure)
+    out = np.empty(fm.shape[0])
+    _duct_loop(model, fm, fp, out)
+    return out.reshape(shape)
