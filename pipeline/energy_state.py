@@ -374,10 +374,31 @@ class Maxima(NamedTuple):
     constraint: np.ndarray  #: CONSTRAINTS code of the edge the maximum sits on (0 interior)
 
 
+def _distinct(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of equal 1-D ``columns`` that differ in some column: indices of one row of
+    each, and for every row the position of its own among them (NaN equals nothing)."""
+    order = np.lexsort(columns[::-1])
+    new = np.ones(order.size, dtype=bool)
+    for c in columns:
+        sc = c[order]
+        new[1:] &= sc[1:] == sc[:-1]
+    new[1:] = ~new[1:]
+    inverse = np.empty(order.size, dtype=np.intp)
+    inverse[order] = np.cumsum(new) - 1
+    return order[new], inverse
+
+
 def _eval_J(pb, E, V, m, K, vertex, settings):
-    pa = np.asarray(VERTICES, dtype=np.float64)[vertex, 0]
-    pr = np.asarray(VERTICES, dtype=np.float64)[vertex, 1]
-    vals = _values(pb, E, V, m, pa, pr, settings)
+    """The objective (and the constraint code) at speeds V on the given vertices.
+
+    The points of a golden section or an edge bisection come once per K (the rows of
+    :func:`maximise` are (point, K)), mostly at the same speeds: the physics, which does
+    not depend on K, is evaluated once per distinct (E, V, m, vertex)."""
+    E, V, m, vertex = np.broadcast_arrays(E, V, m, vertex)
+    first, inverse = _distinct(E, V, m, vertex)
+    pa = np.asarray(VERTICES, dtype=np.float64)[vertex[first], 0]
+    pr = np.asarray(VERTICES, dtype=np.float64)[vertex[first], 1]
+    vals = VertexValues(*(x[inverse] for x in _values(pb, E[first], V[first], m[first], pa, pr, settings)))
     return _objective(pb, vals, K), vals.code
 
 

@@ -81,8 +81,10 @@ def _fly(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, stop_E, stop_gamma, dt: flo
     if stop_gamma is None:
         g_E, g = np.empty(0), np.empty((L, 0))
     else:
-        g_E = np.ascontiguousarray(stop_gamma[0], dtype=np.float64)
-        g = np.ascontiguousarray(np.broadcast_to(stop_gamma[1], (L, g_E.size)), dtype=np.float64)
+        # copies: writable whatever was passed (a read-only view, as broadcast_to gives
+        # for an array of the lanes' shape, is another signature of the kernel to load)
+        g_E = np.array(stop_gamma[0], dtype=np.float64)
+        g = np.array(np.broadcast_to(stop_gamma[1], (L, g_E.size)), dtype=np.float64)
     rec = np.empty((L if n_rec else 0, n_rec, len(ARC_RECORD)))
     out = np.empty((L, len(ARC_COLUMNS)))
     status = np.empty(L, dtype=np.int8)
