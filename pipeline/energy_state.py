@@ -393,9 +393,14 @@ def _eval_J(pb, E, V, m, K, vertex, settings):
 
     The points of a golden section or an edge bisection come once per K (the rows of
     :func:`maximise` are (point, K)), mostly at the same speeds: the physics, which does
-    not depend on K, is evaluated once per distinct (E, V, m, vertex)."""
+    not depend on K, is evaluated once per distinct (E, V, m, vertex). With a single K
+    there are no repeats to find (the F-4's build): the points go straight through."""
     E, V, m, vertex = np.broadcast_arrays(E, V, m, vertex)
-    first, inverse = _distinct(E, V, m, vertex)
+    K = np.asarray(K)
+    if K.size < 2 or K.min() == K.max():
+        first, inverse = slice(None), slice(None)
+    else:
+        first, inverse = _distinct(E, V, m, vertex)
     pa = np.asarray(VERTICES, dtype=np.float64)[vertex[first], 0]
     pr = np.asarray(VERTICES, dtype=np.float64)[vertex[first], 1]
     vals = VertexValues(*(x[inverse] for x in _values(pb, E[first], V[first], m[first], pa, pr, settings)))

@@ -26,9 +26,10 @@ psutil = pytest.importorskip("psutil")
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL") or sys.platform == "win32", reason="POSIX signals")
 
-#: About two seconds of building on two cores, with two worker processes.
-BUILD = [sys.executable, "-m", "eclimb.cli", "build", "f4", "--energy", "6000:22000:40", "--mass",
-         "15000,18000,22000", "--quiet"]
+#: Several seconds of building on two cores, with two worker processes, so that the last
+#: signal still finds it running (a 40 x 3 grid now builds in a fraction of a second).
+BUILD = [sys.executable, "-m", "eclimb.cli", "build", "f4", "--energy", "6000:22000:1000", "--mass",
+         "13000:28000:7", "--quiet"]
 
 #: Bound of every wait. [s]
 TIMEOUT = 60.0
