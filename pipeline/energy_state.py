@@ -1,4 +1,5 @@
-"""The energy-state optimum at given energies and masses (METHOD.md §4–6; Eqs. 5, 7, 8, 9).
+"""The energy-state optimum at given energies and masses (paper Eqs. 5, 7, 8, 9; docs/method.md:
+Thrust, Energy-state optimum, Constraints).
 
 At a fixed energy E the candidate speeds run from V(h = h_top) to V(h = 0). For each
 candidate and each throttle vertex (π_a, π_r) ∈ {(1, 0), (0, 1), (1, 1)} the vehicle has,

@@ -1,4 +1,4 @@
-"""Jumps of the energy-state path along E (METHOD.md §7).
+"""Jumps of the energy-state path along E (docs/method.md: Jumps, Transitions).
 
 A jump is an energy Ē at which the global maximiser over V switches between two
 separated local maxima (one of which may sit on a constraint edge, Fig. 10). On the

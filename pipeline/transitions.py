@@ -1,4 +1,4 @@
-"""Flying an altitude transition on the full equations (METHOD.md §7).
+"""Flying an altitude transition on the full equations (docs/method.md: Jumps, Transitions).
 
 A transition replaces a jump of the energy-state path by two arcs of constant load
 factor, flown with Eq. 1 (ε1 = ε2 = 1): n1 from the departure energy E_d on the branch
@@ -435,7 +435,7 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
             l2 = l1[ok2]
             a2 = ArcResult(*(x[ok2] for x in arc2))
             a1 = ArcResult(*(x[ok2] for x in a1))
-            # the envelope along both arcs: q ≤ q_max (METHOD §6, applies always); the
+            # the envelope along both arcs: q ≤ q_max (docs/method.md: Constraints, applies always); the
             # load factor flown, which α holds at n1 and n2 wherever the arc was not stopped
             out["q_peak"][l2] = np.maximum(a1.q_max, a2.q_max)
             out["alpha_peak"][l2] = np.maximum(a1.alpha_max, a2.alpha_max)

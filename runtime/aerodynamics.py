@@ -1,4 +1,4 @@
-"""Aerodynamics of a vehicle: lift and drag coefficients, stagnation heating (METHOD.md §4, §6).
+"""Aerodynamics of a vehicle: lift and drag coefficients, stagnation heating (docs/method.md: Thrust, Constraints).
 
 The coefficients have one implementation, the compiled kernels :func:`aero_s` and
 :func:`lift_coefficient_s` (one point, on a :class:`~.vehicle_model.VehicleModel`),
@@ -88,7 +88,7 @@ def _heating_loop(model: VehicleModel, density: np.ndarray, V: np.ndarray, out: 
 
 
 def stagnation_heating(model: VehicleModel, density, V) -> np.ndarray:
-    """Sutton–Graves stagnation-point convective heat flux ``q̇ = k √(ρ/r_n) V³`` (METHOD §6):
+    """Sutton–Graves stagnation-point convective heat flux ``q̇ = k √(ρ/r_n) V³`` (docs/method.md: Constraints):
     :func:`stagnation_heating_s` at every point.
 
     Parameters

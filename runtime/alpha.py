@@ -1,4 +1,5 @@
-"""Angle of attack for a normal force: a commanded load factor, or Eq. 7 (METHOD.md §5, §7).
+"""Angle of attack for a normal force: a commanded load factor, or Eq. 7 (docs/method.md:
+Energy-state optimum, Jumps, Transitions).
 
 The normal-force balance ``L(α) + T_γ(α) = need`` at a state, solved for the lowest α
 in the vehicle's [α_min, α_max]: a coarse scan brackets the first crossing from below

@@ -1,4 +1,4 @@
-"""Physical constants used throughout eclimb (METHOD.md §2–3).
+"""Physical constants used throughout eclimb (docs/method.md: Conventions, Equations of motion).
 
 All values are SI.
 """

@@ -1,4 +1,4 @@
-"""Gravity, energy height and the Coriolis term (METHOD.md §2–3; paper Eqs. 1–2).
+"""Gravity, energy height and the Coriolis term (docs/method.md: Conventions, Equations of motion; paper Eqs. 1–2).
 
 Every function takes ``flat_earth`` (keyword): the flat-Earth model of validation
 problems such as the F-4 minimum-time climb, with R → ∞, g = g_s constant, so that
@@ -210,7 +210,7 @@ def speed_from_energy(E, h, *, radius: float = EARTH_RADIUS, flat_earth: bool = 
 
 
 def coriolis_omega_gamma(latitude, azimuth):
-    """Coriolis term Ω_γ of the flight-path-angle equation (METHOD §3).
+    """Coriolis term Ω_γ of the flight-path-angle equation (docs/method.md: Equations of motion).
 
     ``Ω_γ = ω_E cos φ sin A``: the component of the Earth's rotation along the normal of
     the flight plane. On an unturned great circle it is constant, so the launch latitude

@@ -1,4 +1,4 @@
-"""Point-mass equations of motion: paper Eq. 1 with ε1 = ε2 = 1 (METHOD.md §3–4).
+"""Point-mass equations of motion: paper Eq. 1 with ε1 = ε2 = 1 (docs/method.md: Equations of motion, Thrust).
 
 State (first axis of ``state``, in this order, see :data:`STATE_NAMES`):
 
@@ -176,7 +176,7 @@ def _rhs_loop(h, V, gamma, m, alpha, pi_a, pi_r, model, atm_table, omega_gamma, 
 
 def forces(model: VehicleModel, atmosphere: AtmosphereTable, h, V, m, alpha, pi_a, pi_r, *,
            radius: float = EARTH_RADIUS, flat_earth: bool = False) -> Forces:
-    """Aerodynamic and propulsive forces and flows (paper Eqs. 4; METHOD §4).
+    """Aerodynamic and propulsive forces and flows (paper Eqs. 4; docs/method.md: Thrust).
 
     Parameters
     ----------
@@ -239,7 +239,7 @@ def eom_rhs(state, alpha, pi_a, pi_r, *, vehicle: VehicleModel | Vehicle, atmosp
     K : float, optional
         Fuel-volume weight of the cost (Eq. 3), ≥ 0. [kg m-3]
     objective : {"fuel", "time"}, optional
-        Cost rate Φ = β_a (1 + K/ρ_a) + β_r (1 + K/ρ_r) (METHOD §4, erratum), or 1.
+        Cost rate Φ = β_a (1 + K/ρ_a) + β_r (1 + K/ρ_r) (docs/method.md: Thrust, erratum), or 1.
 
     Returns
     -------
@@ -261,7 +261,7 @@ def eom_rhs(state, alpha, pi_a, pi_r, *, vehicle: VehicleModel | Vehicle, atmosp
 
     References
     ----------
-    Ardema, Bowles, Terjesen & Whittaker, Eq. 1; METHOD.md §3 (ε1 = ε2 = 1).
+    Ardema, Bowles, Terjesen & Whittaker, Eq. 1; docs/method.md: Equations of motion (ε1 = ε2 = 1).
     """
     if objective not in OBJECTIVES:
         raise OptionError(f"objective={objective!r} is not an objective; expected 'fuel' or 'time'")

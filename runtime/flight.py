@@ -1,5 +1,5 @@
 """Fly a mission with a table: the energy-state path tracked on the full equations, its
-transitions flown, the end reached (METHOD.md §7–8; issue: the runtime).
+transitions flown, the end reached (docs/method.md: Jumps, Transitions, Flying; issue: the runtime).
 
 :func:`fly` flies one mission and returns its trajectory as an ``xarray.Dataset``;
 :func:`fly_batch` flies many. The numerical work is in :mod:`eclimb.runtime.guidance`

@@ -1,5 +1,5 @@
 """The flight kernels: the table's guidance at a state, the tracking law, and the
-integrator that flies the full point-mass equations with them (METHOD.md §7–8).
+integrator that flies the full point-mass equations with them (docs/method.md: Jumps, Transitions, Flying).
 
 Everything here works on scalars and plain arrays so that it compiles with numba
 (:func:`~eclimb.runtime.jit.jit`); without numba the same code runs as Python, the
@@ -8,7 +8,7 @@ checking path. :mod:`eclimb.runtime.flight` prepares the inputs and reads the re
 The guidance is a :class:`Guide`: the table resolved at one K (the mission's) over
 (energy, mass), for the two stored maxima of each node, with the jumps and the chosen
 transition of each jump at every mass node. At a query (E, m) it picks, node by node,
-the maximum on the same stretch of path as the query (METHOD §8: never interpolate
+the maximum on the same stretch of path as the query (docs/method.md: Flying: never interpolate
 across a jump cell), and interpolates bilinearly in E and 1/m.
 """
 
@@ -410,7 +410,7 @@ def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth, h_ref):
 
 @jit
 def track_load_factor(h, V, gamma, h_ref, gamma_ref, g, p):
-    """Commanded load factor of the tracking law (METHOD §8).
+    """Commanded load factor of the tracking law (docs/method.md: Flying).
 
     ``γ_c = γ* + clip(ω/(2ζ) (h* − h)/V, ±max_correction)``, ``dγ/dt = 2ζω (γ_c − γ)``, and
     the load factor that gives that dγ/dt in Eq. 1: a second-order altitude loop of
@@ -597,6 +597,14 @@ def _jumps_passed(g, p, y, passed):
 @jit
 def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_stop, zoom, rec, k0):
     """Fly from a state until E reaches ``E_stop`` (or a failure), recording every step.
+
+    Each step: the stop checks; the guidance at the state (:func:`guide_at`); the
+    transition's phase past Ē (:func:`_rejoin_law`); the load factor of the phase
+    (:func:`_zoom_law`, :func:`_transition_load_factor` or :func:`_track_law`); α for it
+    (:func:`~eclimb.runtime.integrator.alpha_warm`); one RK4 step with the controls held
+    (:func:`~eclimb.runtime.integrator._rk4`), recorded at its start; the earliest event
+    within the step (:func:`_step_event`), landed on with a partial step; the jumps
+    tracked through (:func:`_jumps_passed`).
 
     Parameters
     ----------

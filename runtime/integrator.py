@@ -1,4 +1,4 @@
-"""The flight's integrator, and constant-load-factor arcs flown with it (METHOD.md §7–8).
+"""The flight's integrator, and constant-load-factor arcs flown with it (docs/method.md: Jumps, Transitions, Flying).
 
 One step of a flight (:func:`_rk4`) is fourth-order Runge–Kutta on Eq. 1 with the
 controls held over the step: α is solved once, at the step's start, for the commanded

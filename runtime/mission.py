@@ -89,7 +89,7 @@ class Start:
         Vehicle mass m. [kg]
     latitude_deg, azimuth_deg : float or None
         Launch latitude φ0 and heading azimuth A0 (from north towards east); both or
-        neither. They fix Ω_γ (METHOD §3). [deg]
+        neither. They fix Ω_γ (docs/method.md: Equations of motion). [deg]
     """
 
     altitude_m: float
@@ -171,7 +171,7 @@ class Mission:
     flat_earth : bool
         Flat, non-rotating Earth (R → ∞, g = g_s), as in Bryson's F-4 problem.
     K_kg_m3 : float
-        Weight K of the fuel volume in the cost (METHOD §4), >= 0. [kg m-3]
+        Weight K of the fuel volume in the cost (docs/method.md: Thrust), >= 0. [kg m-3]
     source : str
         Where the mission came from (a path), for messages; not compared.
 
@@ -283,7 +283,7 @@ class Mission:
     # ----------------------------------------------------------------------------------
     @property
     def omega_gamma(self) -> float:
-        """Coriolis term Ω_γ = ω_E cos φ0 sin A0 of the γ equation (METHOD §3). [rad s-1]
+        """Coriolis term Ω_γ = ω_E cos φ0 sin A0 of the γ equation (docs/method.md: Equations of motion). [rad s-1]
 
         0 on a flat Earth, and on a spherical Earth without a launch latitude and
         azimuth (which is then taken not to rotate).
@@ -345,7 +345,7 @@ class Mission:
 
         Notes
         -----
-        E is reckoned with the speed relative to the rotating Earth (METHOD §2), so the
+        E is reckoned with the speed relative to the rotating Earth (docs/method.md: Conventions), so the
         orbit's speed is the inertial circular speed less the Earth's rotation along the
         flight path, ``V_c − Ω_γ (R + h_o)`` (exact for the along-track component on the
         launch great circle): eastward from the equator at 100 km, 7 844 − 472 m/s, and

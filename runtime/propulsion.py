@@ -1,4 +1,5 @@
-"""Propulsion of a vehicle: air-breather and rocket at full throttle, duct pressure (METHOD.md §4, §6).
+"""Propulsion of a vehicle: air-breather and rocket at full throttle, duct pressure
+(docs/method.md: Thrust, Constraints).
 
 Thrust and flows have one implementation, the compiled kernels :func:`airbreather_s`
 and :func:`rocket_s` (one point, on a :class:`~.vehicle_model.VehicleModel`), which the
@@ -122,7 +123,7 @@ def airbreather_max_thrust(model: VehicleModel, mach, V, h, alpha, atm: Atmosphe
     Notes
     -----
     ``thrust_table``: T(M, h) from the table (clipped at zero), β = T/(g_s Isp).
-    ``capture_area`` (paper's model, METHOD §4): T = e(M) f_st ṁ_air Isp_a(M) g_s with
+    ``capture_area`` (paper's model, docs/method.md: Thrust): T = e(M) f_st ṁ_air Isp_a(M) g_s with
     ṁ_air = ρ V A_c and A_c = CT_φ1(M) V (1 + k_α α) / (2 f_st Isp_φ1(M) g_s); fuel
     flow β = e f_st ṁ_air. With a low-speed mode, below its blend the thrust is the
     turbojet lapse T_SLS·max(0, δ0 [1 − 0.3(θ0 − 1) − 0.1√M − 1.5 max(θ0 − TR, 0)/(1.5 + M)])
@@ -179,7 +180,7 @@ def _duct_loop(model, mach, pressure, out):
 
 
 def duct_pressure(model: VehicleModel, mach, pressure) -> np.ndarray:
-    """Combustor-entry pressure of the air-breather (METHOD §6): :func:`duct_pressure_s`
+    """Combustor-entry pressure of the air-breather (docs/method.md: Constraints): :func:`duct_pressure_s`
     at every point.
 
     Parameters

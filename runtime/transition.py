@@ -1,4 +1,4 @@
-"""The transition speed V̄ of matched boundary layers (paper Eqs. 17–20; METHOD.md §7).
+"""The transition speed V̄ of matched boundary layers (paper Eqs. 17–20; docs/method.md: Jumps, Transitions).
 
 An instantaneous energy-state jump from branch 1 (speed V1, path angle γ1) to branch 2
 (V2, γ2) at the energy Ē is replaced by two constant-energy arcs: load factor n1 from

@@ -1,4 +1,4 @@
-"""Vehicles: loading a vehicle file into a :class:`Vehicle` (METHOD.md §4, §6).
+"""Vehicles: loading a vehicle file into a :class:`Vehicle` (docs/method.md: Thrust, Constraints).
 
 A :class:`Vehicle` is loaded from a vehicle file (:func:`load_vehicle`) and holds, for
 the numerical kernels, a :class:`~.vehicle_model.VehicleModel` (a NamedTuple of floats,

@@ -145,7 +145,7 @@ def test_ssto_dive_transitions_are_reported_honestly():
 
 def test_the_ssto_climbs_say_why_they_are_not_flown():
     """The ssto's climbs: the small high-K ones near Mach 1.7 leave a branch that climbs at
-    23-26 deg (Eq. 19 rests on small angles; METHOD §8 names this as the usual cause of no
+    23-26 deg (Eq. 19 rests on small angles; docs/method.md: Flying names this as the usual cause of no
     departure), the one that does fly overshoots q_max, and the 1373 km climb off the
     heating limit finds no departure. Each says so; none carries a number."""
     from eclimb.runtime.schema import TRANSITION_STATUS
@@ -193,7 +193,7 @@ def test_every_stored_transition_stays_inside_the_envelope(name):
 def test_the_auto_choice_is_what_the_runtime_flies_today(name):
     """track_cost / pair_cost (the lookup behind transitions="auto") are today's runtime
     law flown through each jump both ways; where a pair flies, flying it beat tracking
-    through on both vehicles almost everywhere (METHOD §8: by several seconds on the F-4)."""
+    through on both vehicles almost everywhere (docs/method.md: Flying: by several seconds on the F-4)."""
     from eclimb.pipeline.choice import transition_choice
 
     table = eclimb.open_table(name)

@@ -1,4 +1,4 @@
-"""Transition arcs on the full equations: the departure that crosses Ē at V̄ (METHOD §7)."""
+"""Transition arcs on the full equations: the departure that crosses Ē at V̄ (docs/method.md: Jumps, Transitions)."""
 
 from __future__ import annotations
 
@@ -104,7 +104,7 @@ def test_table_transitions_of_the_f4_dive(f4_table):
     # what failed says why, with no numbers
     assert np.all(np.isnan(depart[~ok]))
     assert set(np.unique(st[~ok])) <= {1, 2, 3, 4}
-    # the rejoin sits above the joined branch (METHOD §7: the pull-up levels out above it)
+    # the rejoin sits above the joined branch (docs/method.md: Jumps, Transitions: the pull-up levels out above it)
     assert np.all(t.rejoin_dh.values[0, :, :, :, 0][ok] > 0)
     # the paper's finding for its vehicle, held for the F-4: n2 = 2.0 costs less than 2.5 (n1 = 0.5)
     ex = t.excess_time.sel(n1=0.5, K=0.0).values[0]  # (n2, mass)
@@ -143,7 +143,7 @@ def ssto_q1000_dive(tmp_path_factory, atmosphere):
 
 
 def test_a_dive_onto_q_max_uses_the_constraint_speed(ssto_q1000_dive, atmosphere):
-    """METHOD §7 / paper Fig. 10: V2 is the speed where Ē meets the constraint; a lower V2
+    """docs/method.md: Jumps, Transitions / paper Fig. 10: V2 is the speed where Ē meets the constraint; a lower V2
     lowers V̄ and raises the transition path; the flown transition stays inside q_max and
     levels out above the constraint, the offset left to the tracking law."""
     from eclimb.pipeline.energy_state import CONSTRAINTS

@@ -27,7 +27,7 @@ def _random_states(rng, n, vehicle):
 @pytest.mark.parametrize("flat_earth", [False, True], ids=["spherical", "flat"])
 @pytest.mark.parametrize("name", ["ssto", "f4", "f4_1969"])
 def test_energy_rate_identity(name, flat_earth, atmosphere):
-    """dE/dt implied by dh/dt and dV/dt equals V (T_V − D)/(m g_s) (METHOD §3)."""
+    """dE/dt implied by dh/dt and dV/dt equals V (T_V − D)/(m g_s) (docs/method.md: Equations of motion)."""
     vehicle = eclimb.load_vehicle(name)
     rng = np.random.default_rng(7)
     n = 500
@@ -48,7 +48,7 @@ def test_energy_rate_identity(name, flat_earth, atmosphere):
 
 
 def test_flows_volume_and_cost(ssto, atmosphere):
-    """dm/dt, fuel volume rate and cost rate Φ = β_a(1 + K/ρ_a) + β_r(1 + K/ρ_r) (METHOD §4 erratum)."""
+    """dm/dt, fuel volume rate and cost rate Φ = β_a(1 + K/ρ_a) + β_r(1 + K/ρ_r) (docs/method.md: Thrust erratum)."""
     s = np.array([12_000.0, 900.0, 0.02, 150_000.0, 0.0, 0.0, 0.0])
     K = 48.06  # the paper's 3 lb/ft³
     d = eom_rhs(s, 0.03, 1.0, 0.6, vehicle=ssto, atmosphere=atmosphere, K=K)

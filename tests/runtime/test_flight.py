@@ -121,7 +121,7 @@ def test_f4_transonic_dive_is_a_transition(gd_f4, mission_f4, f4_flight):
     assert track.attrs["transitions_flown"] == 0
     print(f"\nF-4 transition flown {f4_flight.attrs['final_time']:.2f} s, tracked through "
           f"{track.attrs['final_time']:.2f} s")
-    # METHOD §8: flying the transition beats tracking through the jump
+    # docs/method.md: Flying: flying the transition beats tracking through the jump
     assert track.attrs["final_time"] > f4_flight.attrs["final_time"]
 
 

@@ -94,7 +94,7 @@ def _p(table):
 
 
 def test_ssto_airbreather_is_the_four_factor_product(ssto, ssto_json, atmosphere):
-    """Above the low-speed blend, T_Ma = e f_st ṁ_air Isp_a g_s with ṁ_air = ρ V A_c (METHOD §4)."""
+    """Above the low-speed blend, T_Ma = e f_st ṁ_air Isp_a g_s with ṁ_air = ρ V A_c (docs/method.md: Thrust)."""
     ab = ssto_json["airbreather"]
     f_st = ab["stoichiometric_fuel_air_ratio"]["value"]
     rng = np.random.default_rng(2)
