@@ -668,6 +668,12 @@ def _terminal(guide, model, atm, p, rec, k, E_end, mission, s, oot):
     _, E_z, slope, kept, zoom, chosen = best
     if p_try.dt != p.dt:  # the manoeuvre chosen, at the flight's own step
         E_fine, _, fine = solve(p, zoom, (E_z, slope) if math.isfinite(slope) else None)
+        if E_fine is None or not _meets_end(fine["rows"][-1], mission, target_V):
+            # the coarse root led nowhere at this step (a zoom near the edge of what the
+            # aircraft can do): the full scan at it, and the better of the two
+            E_scan, _, scan = solve(p, zoom, None)
+            if E_scan is not None and (E_fine is None or scan["miss"] < fine["miss"]):
+                E_fine, fine = E_scan, scan
         if E_fine is not None:
             kept, chosen["zoom_start_E"] = fine, E_fine
     rows, i, o = kept["rows"], kept["i"], kept["o"]

@@ -68,6 +68,22 @@ def test_f4_target_points_with_a_path_angle(gd_f4, end):
         _arrives(eclimb.fly(gd_f4, mission, settings=settings).attrs)
 
 
+def test_a_zoom_at_the_edge_of_reach_is_solved_at_the_flights_own_step(gd_f4):
+    """The zoom's start is searched at search_dt (1 s) and solved again at the flight's
+    0.5 s. A heavy F-4 (21 t) aiming at 12 km, Mach 0.8 is at the edge of what the fixed
+    zoom reaches: there the coarse root once led the fine solve astray (a 615 s flight
+    3.9 km off). The full scan at 0.5 s then takes over: the fixed law misses the speed
+    by about 10 m/s, as with every trial at 0.5 s; the searches' 1.5 g pull-up meets it."""
+    mission = eclimb.default_mission("f4").replace(end=End("point", altitude_m=12000.0, mach=0.8,
+                                                               flight_path_angle_deg=0.0))
+    searched = eclimb.fly(gd_f4, mission, mass=21000.0).attrs
+    _arrives(searched)
+    for settings in ({"search": False}, {"search": False, "search_dt": 0.5}):
+        fixed = eclimb.fly(gd_f4, mission, mass=21000.0, settings=settings).attrs
+        assert abs(fixed["end_error_altitude"]) < 1.0 and abs(fixed["end_error_speed"]) < 12.0, fixed
+        assert fixed["final_time"] < 1.05 * searched["final_time"], (fixed["final_time"], searched["final_time"])
+
+
 def test_the_searches_never_lose_and_say_what_they_chose(gd_f4):
     searched = eclimb.fly(gd_f4)
     fixed = eclimb.fly(gd_f4, settings={"search": False})
