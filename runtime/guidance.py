@@ -460,15 +460,16 @@ _NO_EVENT, _EVENT_END, _EVENT_DEPART, _EVENT_EBAR, _EVENT_TERMINAL = range(5)
 
 
 @jit
-def _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, gd, scratch, grav, Edot, n_hold, dV_rejoin):
+def _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, kind, n2, gd, scratch, grav, Edot, n_hold,
+                dV_rejoin):
     """The transition's phase past Ē (docs/method.md, the rejoin): the departure's arc
     goes on until the arc that joins the new branch (its h*, γ*) needs n2, then that arc
     is flown (re-aimed while far from the branch, then held), handing over to tracking
     where γ crosses γ* or the branch needs no more pull-up (push-over after a climb).
-    ``gd`` the guidance at the state, ``scratch`` room for :func:`_branch_angle`.
+    ``kind`` and ``n2`` those of the jump flown (:func:`jump_at`), ``gd`` the guidance at
+    the state, ``scratch`` room for :func:`_branch_angle`.
     Returns (phase, the rejoin arc's load factor, the speed change at its start)."""
-    h, V, gamma, m = y[0], y[1], y[2], y[3]
-    Ebar, kind, row = jump_at(g, flying, m)
+    h, V, gamma = y[0], y[1], y[2]
     if not (passed >> flying) & 1:
         return phase, n_hold, dV_rejoin
     gamma_b = _branch_angle(g, model, atm, p, y, alpha, passed, scratch)
@@ -477,12 +478,12 @@ def _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, gd, scratch, 
         return BRANCH, n_hold, dV_rejoin
     # the branch where the arc will end: h* there, the energy having changed at its rate
     # over the arc's remaining time
-    n_arc = row[PAIR_N2] if phase == DEPARTURE else n_hold
+    n_arc = n2 if phase == DEPARTURE else n_hold
     tau = abs(gamma_b - gamma) * V / (grav * max(abs(n_arc - math.cos(gamma)), 0.05))
     h_b = gd[0] + gd[1] * Edot * tau
     n_rejoin = rejoin_load_factor(h, V, gamma, h_b, gamma_b, grav)
     dV = _speed_change_to(h, V, h_b, grav)
-    if phase == DEPARTURE and (n_rejoin >= row[PAIR_N2] if dive else n_rejoin <= row[PAIR_N2]):
+    if phase == DEPARTURE and (n_rejoin >= n2 if dive else n_rejoin <= n2):
         phase = REJOIN
         dV_rejoin = dV
         n_hold = n_rejoin
@@ -494,14 +495,14 @@ def _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, gd, scratch, 
 
 
 @jit
-def _transition_load_factor(g, phase, flying, m, n_hold):
+def _transition_load_factor(phase, kind, n1, n2, n_hold):
     """The commanded load factor of a transition's phase: the departure's n1, or the
     rejoin's predicted arc (re-aimed, :func:`_rejoin_law`) no harder than a little
-    beyond n2 (:data:`_REJOIN_MARGIN`). [1]"""
-    Ebar, kind, row = jump_at(g, flying, m)
+    beyond n2 (:data:`_REJOIN_MARGIN`); ``kind``, ``n1``, ``n2`` those of the jump
+    flown (:func:`jump_at`). [1]"""
     if phase == DEPARTURE:
-        return row[PAIR_N1]
-    n_cap = 1.0 + (row[PAIR_N2] - 1.0) * (1.0 + _REJOIN_MARGIN)
+        return n1
+    n_cap = 1.0 + (n2 - 1.0) * (1.0 + _REJOIN_MARGIN)
     return min(max(n_hold, 1.0), n_cap) if kind != 2 else max(min(n_hold, 1.0), n_cap)
 
 
@@ -548,10 +549,10 @@ def _track_law(g, atm, p, E, passed, y, gd, scratch, grav, Edot):
 
 
 @jit
-def _step_event(g, p, phase, passed, flying, m, E, E_new, E_stop, gamma, gamma_new, zoom, pushing):
+def _step_event(g, p, phase, passed, flying, Ebar_flying, m, E, E_new, E_stop, gamma, gamma_new, zoom, pushing):
     """The earliest event within a step from E to E_new (a step at a time: the
     rejoin's hand-over is taken at the start of the step after it, by
-    :func:`_rejoin_law`). Returns (event, the step's fraction to it, the energy to land
+    :func:`_rejoin_law`); ``Ebar_flying`` the Ē of the jump flown. Returns (event, the step's fraction to it, the energy to land
     on for an energy event, the slot departed from)."""
     frac = math.inf
     event = _NO_EVENT
@@ -567,11 +568,10 @@ def _step_event(g, p, phase, passed, flying, m, E, E_new, E_stop, gamma, gamma_n
             if f < frac:
                 frac, event, E_target, slot = f, _EVENT_DEPART, row[PAIR_DEP], s
     elif phase == DEPARTURE and not (passed >> flying) & 1:
-        Ebar, kind, row = jump_at(g, flying, m)
-        if E < Ebar <= E_new:
-            f = (Ebar - E) / (E_new - E)
+        if E < Ebar_flying <= E_new:
+            f = (Ebar_flying - E) / (E_new - E)
             if f < frac:
-                frac, event, E_target = f, _EVENT_EBAR, Ebar
+                frac, event, E_target = f, _EVENT_EBAR, Ebar_flying
     elif phase == TERMINAL:
         # the end: γ falls through the target's angle in the push-over (not the energy)
         frac, event = math.inf, _NO_EVENT
@@ -677,6 +677,7 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     t_best = t0
     Edot = math.nan
     have_k1 = False
+    Ebar_f, kind_f, row_f = jump_at(g, flying, y[3])  # the jump flown (phases departure, rejoin)
     fo_k1 = forces_s(model, atm, y[0], y[1], y[3], alpha, 0.0, 0.0, p.radius, p.flat_earth)
     while True:
         h, V, gamma, m = y[0], y[1], y[2], y[3]
@@ -722,13 +723,14 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
             Edot += min(dt / _EDOT_TAU, 1.0) * (Edot_now - Edot)
         # the guidance of the phase
         if phase == DEPARTURE or phase == REJOIN:
-            phase, n_hold, dV_rejoin = _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, gd, gd_branch,
-                                                   grav, Edot, n_hold, dV_rejoin)
+            Ebar_f, kind_f, row_f = jump_at(g, flying, m)
+            phase, n_hold, dV_rejoin = _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, kind_f,
+                                                   row_f[PAIR_N2], gd, gd_branch, grav, Edot, n_hold, dV_rejoin)
         alpha_cap = math.inf
         if phase == TERMINAL:
             n_cmd, alpha_cap, pushing, dV_push, n_push = _zoom_law(h, V, gamma, zoom, grav, pushing, dV_push, n_push)
         elif phase == DEPARTURE or phase == REJOIN:
-            n_cmd = _transition_load_factor(g, phase, flying, m, n_hold)
+            n_cmd = _transition_load_factor(phase, kind_f, row_f[PAIR_N1], row_f[PAIR_N2], n_hold)
         else:
             n_cmd = _track_law(g, atm, p, E, passed, y, gd, gd_branch, grav, Edot)
         n_cmd = min(max(n_cmd, model.load_factor_min), model.load_factor_max)
@@ -740,8 +742,8 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
         k += 1
         # the earliest event within the step is landed on with a partial step
         E_new = energy_height_s(ynew[0], ynew[1], p.radius, p.flat_earth)
-        event, frac, E_target, slot = _step_event(g, p, phase, passed, flying, m, E, E_new, E_stop, gamma, ynew[2],
-                                                  zoom, pushing)
+        event, frac, E_target, slot = _step_event(g, p, phase, passed, flying, Ebar_f, m, E, E_new, E_stop, gamma,
+                                                  ynew[2], zoom, pushing)
         if event == _EVENT_TERMINAL:
             frac = min(max(frac, 0.0), 1.0)
             _rk4(y, alpha, pa, pr, model, atm, p, dt * frac, k1, k2, k3, k4, tmp, ynew)
