@@ -5,7 +5,9 @@ The profile comes from the maintained ``ussa1976`` package (the 1976 standard,
 above about 100 km that package's pressure and density exceed the published tables
 (p +1.3 % and ρ +0.8 % at 120 km, p +2.5 % at 150 km; temperature is exact), which
 this table inherits; it is immaterial for flight, where q is negligible there. :meth:`Atmosphere.us76`
-samples it once on a uniform grid of geometric altitude and the evaluation is a
+samples it once on a uniform grid of geometric altitude (the default grid, 0-150 km every
+25 m, ships with the package as ``us76.npz``, so that no process pays the computation at
+start-up) and the evaluation is a
 linear interpolation of log-pressure, log-density, temperature and speed of sound on
 that grid: the compiled kernel :func:`atmosphere_s` (one altitude), which
 :func:`atmosphere_state` loops over for arrays.
@@ -32,6 +34,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -161,22 +164,11 @@ class Atmosphere:
 
     @classmethod
     def _tabulate_us76(cls, top: float, step: float) -> "Atmosphere":
-        import ussa1976  # imported here: only the tabulation needs it
-
-        n = int(round(top / step))
-        z = np.linspace(0.0, n * step, n + 1)
-        ds = ussa1976.compute(z=z, variables=["t", "p", "rho", "n_tot", "cs"])
-        t = ds["t"].values.astype(np.float64)
-        p = ds["p"].values.astype(np.float64)
-        rho = ds["rho"].values.astype(np.float64)
-        molar_mass = rho / ds["n_tot"].values * _AVOGADRO  # [kg mol-1]
-        a = np.sqrt(AIR_HEAT_CAPACITY_RATIO * US76_GAS_CONSTANT * t / molar_mass)
-        cs = ds["cs"].values.astype(np.float64)
-        a = np.where(np.isfinite(cs), cs, a)
-        columns = [np.log(p), np.log(rho), t, a]
+        columns = _us76_columns(top, step) if (top, step) != _SHIPPED_GRID else _shipped_us76_columns()
         for c in columns:
             c.setflags(write=False)
         table = AtmosphereTable(0.0, float(step), *columns)
+        n = columns[0].shape[0] - 1
         return cls(f"US Standard Atmosphere 1976 (ussa1976), 0-{n * step:g} m every {step:g} m", table)
 
     @classmethod
@@ -207,3 +199,56 @@ class Atmosphere:
 @functools.lru_cache(maxsize=8)
 def _us76(cls, top: float, step: float) -> Atmosphere:
     return cls._tabulate_us76(top, step)
+
+
+# The default grid's columns ship with the package (``us76.npz``, written by
+# :func:`write_shipped_us76`): computing them with ussa1976 takes about 0.5 s, most of
+# a table build's start-up; ``tests/runtime/test_atmosphere.py`` holds the file equal
+# to a fresh computation.
+_SHIPPED_GRID = (150_000.0, 25.0)
+_SHIPPED_FILE = Path(__file__).with_name("us76.npz")
+_COLUMNS = ("log_pressure", "log_density", "temperature", "speed_of_sound")
+
+
+def _us76_columns(top: float, step: float) -> list[np.ndarray]:
+    """ln p [ln Pa], ln ρ [ln(kg m-3)], T [K] and a [m s-1] from ussa1976 on 0-``top`` m
+    every ``step`` m."""
+    import ussa1976  # imported here: only the tabulation needs it
+
+    n = int(round(top / step))
+    z = np.linspace(0.0, n * step, n + 1)
+    ds = ussa1976.compute(z=z, variables=["t", "p", "rho", "n_tot", "cs"])
+    t = ds["t"].values.astype(np.float64)
+    p = ds["p"].values.astype(np.float64)
+    rho = ds["rho"].values.astype(np.float64)
+    molar_mass = rho / ds["n_tot"].values * _AVOGADRO  # [kg mol-1]
+    a = np.sqrt(AIR_HEAT_CAPACITY_RATIO * US76_GAS_CONSTANT * t / molar_mass)
+    cs = ds["cs"].values.astype(np.float64)
+    a = np.where(np.isfinite(cs), cs, a)
+    return [np.log(p), np.log(rho), t, a]
+
+
+def _shipped_us76_columns() -> list[np.ndarray]:
+    """The default grid's columns from the shipped file (computed if it is missing)."""
+    try:
+        with np.load(_SHIPPED_FILE) as f:
+            return [np.array(f[name], dtype=np.float64) for name in _COLUMNS]
+    except FileNotFoundError:
+        return _us76_columns(*_SHIPPED_GRID)
+
+
+def write_shipped_us76(path: str | Path = _SHIPPED_FILE) -> Path:
+    """Compute the default grid's columns with ussa1976 and write them to ``path``
+    (the package's ``us76.npz`` by default), atomically."""
+    import ussa1976
+
+    from .atomic import atomic_write
+
+    columns = _us76_columns(*_SHIPPED_GRID)
+
+    def write(tmp: str) -> None:
+        with open(tmp, "wb") as f:
+            np.savez(f, **dict(zip(_COLUMNS, columns)), top=_SHIPPED_GRID[0], step=_SHIPPED_GRID[1],
+                     ussa1976=getattr(ussa1976, "__version__", "unknown"))
+
+    return atomic_write(path, write)

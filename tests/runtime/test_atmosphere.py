@@ -260,6 +260,29 @@ def test_vacuum_is_exactly_empty():
     assert np.all(s.speed_of_sound > 0.0) and np.all(np.isfinite(s.speed_of_sound))
 
 
+def test_the_shipped_default_grid_is_what_ussa1976_computes(atm):
+    """The default grid is read from the package's us76.npz (computing it takes about
+    0.5 s of every process's start); it must be what ussa1976 gives today. Relative
+    1e-13, not bit-for-bit: libm's log and exp may differ in the last bit between
+    machines. A failure here means: run
+    ``python -c "from eclimb.runtime.atmosphere import write_shipped_us76; write_shipped_us76()"``."""
+    from eclimb.runtime.atmosphere import _SHIPPED_FILE, _us76_columns
+
+    assert _SHIPPED_FILE.is_file()
+    fresh = _us76_columns(150_000.0, 25.0)
+    shipped = [atm.table.log_pressure, atm.table.log_density, atm.table.temperature, atm.table.speed_of_sound]
+    for name, a, b in zip(("ln p", "ln rho", "T", "a"), shipped, fresh):
+        assert a.shape == b.shape, name
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=0.0, err_msg=name)
+    assert atm.table.dh == 25.0 and atm.top == 150_000.0
+
+
+def test_another_grid_is_computed(atm):
+    coarse = Atmosphere.us76(top=150_000.0, step=50.0)
+    assert coarse.table.temperature.shape[0] == 3001
+    np.testing.assert_allclose(coarse.table.log_density, atm.table.log_density[::2], rtol=1e-13)
+
+
 # --------------------------------------------------------------------------------------
 # Bad input
 
