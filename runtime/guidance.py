@@ -24,7 +24,7 @@ from .constants import G_STANDARD
 from .earth import energy_height_s, gravity_s
 from .eom import forces_s
 from .integrator import _rk4, alpha_warm, land_on_energy
-from .jit import jit
+from .jit import jit, kernel
 
 #: Variables of :attr:`Guide.values`, in order.
 GUIDE_VARIABLES = ("h", "P", "Phi", "fuel_flow", "pi_a", "pi_r", "valid")
@@ -97,7 +97,7 @@ class Params(NamedTuple):
 # The guidance at a state
 
 
-@jit
+@kernel
 def _cell(axis, x):
     """Index i with axis[i] <= x < axis[i+1], clamped to the axis; and whether x is outside."""
     n = axis.shape[0]
@@ -111,7 +111,7 @@ def _cell(axis, x):
     return i, False
 
 
-@jit
+@kernel
 def _jump_energy(g, s, j, w):
     """Ē of slot s between mass nodes j and j+1 (weight w on j+1, linear in 1/m); NaN if none."""
     a = g.jump_E[s, j]
@@ -125,7 +125,7 @@ def _jump_energy(g, s, j, w):
     return a + (b - a) * w
 
 
-@jit
+@kernel
 def _query_slots(g, E, j, w, passed):
     """Bit masks of the jump slots a query sees at mass weight (j, w): those that exist
     there, and those below it (at or below E, or flown through already: ``passed``)."""
@@ -141,7 +141,7 @@ def _query_slots(g, E, j, w, passed):
     return exist, below
 
 
-@jit
+@kernel
 def _node_slots(g, i, j):
     """The same masks at table node (energy i, mass j)."""
     exist = 0
@@ -156,7 +156,7 @@ def _node_slots(g, i, j):
     return exist, below
 
 
-@jit
+@kernel
 def _bits(x):
     n = 0
     while x:
@@ -165,7 +165,7 @@ def _bits(x):
     return n
 
 
-@jit
+@kernel
 def guide_at(g, E, m, passed, out):
     """The table's guidance at (E, m).
 
@@ -265,7 +265,7 @@ def guide_at(g, E, m, passed, out):
     return True
 
 
-@jit
+@kernel
 def smoothed_branch(g, E, m, passed, width, h0, slope0, scratch):
     """h* and dh*/dE averaged over the energy window E ± w (weights ¼, ½, ¼; the slope a
     central difference over it), w = ``width`` or half the distance to the nearest jump
@@ -290,7 +290,7 @@ def smoothed_branch(g, E, m, passed, width, h0, slope0, scratch):
     return 0.25 * h_lo + 0.5 * h0 + 0.25 * h_hi, (h_hi - h_lo) / (2.0 * w)
 
 
-@jit
+@kernel
 def jump_at(g, s, m):
     """Jump slot s at mass m: (Ē, kind, the pair row: ok, n1, n2, departure energy, V̄,
     rejoin energy); Ē is NaN where the slot has no jump at this mass."""
@@ -314,7 +314,7 @@ def jump_at(g, s, m):
     return e, kind, none
 
 
-@jit
+@kernel
 def next_jump(g, m, passed):
     """The lowest jump at mass m not flown through yet (``passed``: bit mask of slots):
     (slot, Ē, kind, pair row as :func:`jump_at`); slot −1 if none."""
@@ -350,7 +350,7 @@ _REJOIN_REAIM = 0.3
 #: Steepest pull-up: the push-over starts here whatever its load factor. [rad]
 _ZOOM_STEEPEST = math.radians(75.0)
 
-@jit
+@kernel
 def arc_load_factor(V, gamma, V_f, gamma_f):
     """The constant load factor of an arc from (V, γ) that reaches the path angle γ_f at
     the speed V_f where thrust balances drag: ``n = (V cos γ − V_f cos γ_f)/(V − V_f)``.
@@ -366,7 +366,7 @@ def arc_load_factor(V, gamma, V_f, gamma_f):
     return (V * math.cos(gamma) - V_f * math.cos(gamma_f)) / den
 
 
-@jit
+@kernel
 def rejoin_load_factor(h, V, gamma, h_b, gamma_b, grav):
     """The load factor of the constant-load-factor arc from (h, V, γ) that joins a branch
     at altitude h_b and path angle γ_b, energy conserved (thrust ≈ drag): it ends at the
@@ -377,7 +377,7 @@ def rejoin_load_factor(h, V, gamma, h_b, gamma_b, grav):
     return arc_load_factor(V, gamma, math.sqrt(V2), gamma_b)
 
 
-@jit
+@kernel
 def _speed_change_to(h, V, h_b, grav):
     """|V_b − V|: the speed change of an arc from (h, V) to the altitude h_b, energy
     conserved. [m s-1]"""
@@ -388,7 +388,7 @@ def _speed_change_to(h, V, h_b, grav):
 # Flying
 
 
-@jit
+@kernel
 def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth, h_ref):
     """Lowest altitude at energy E where the speed is at most ``max_mach``, or ``h_ref``
     where that lies at or below it (the Mach number at a given energy falls with
@@ -408,7 +408,7 @@ def _mach_floor_altitude(atm, E, max_mach, radius, flat_earth, h_ref):
     return hi
 
 
-@jit
+@kernel
 def track_load_factor(h, V, gamma, h_ref, gamma_ref, g, p):
     """Commanded load factor of the tracking law (docs/method.md: Flying).
 
@@ -423,7 +423,7 @@ def track_load_factor(h, V, gamma, h_ref, gamma_ref, g, p):
     return V / g * (gdot + (g / V - centrifugal) * math.cos(gamma) - 2.0 * p.omega_gamma)
 
 
-@jit
+@kernel
 def _branch_angle(g, model, atm, p, y, alpha, passed, gd):
     """Path angle of the table's branch at state y, sin γ* = (dh*/dE) Ė / V, with Ė the
     vehicle's own energy rate there (at α); ``gd`` is scratch for :func:`guide_at`. [rad]"""
@@ -435,7 +435,7 @@ def _branch_angle(g, model, atm, p, y, alpha, passed, gd):
     return math.asin(min(max(gd[1] * Edot / y[1], -1.0), 1.0))
 
 
-@jit
+@kernel
 def _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, out_of_table, passed, flying):
     """Record row k (:data:`RECORD_COLUMNS`); ``fo`` the forces there (:func:`forces_s`)."""
     rec[k, R_T] = t
@@ -459,7 +459,7 @@ def _write_row(rec, k, t, y, E, alpha, pa, pr, fo, phase, out_of_table, passed, 
 _NO_EVENT, _EVENT_END, _EVENT_DEPART, _EVENT_EBAR, _EVENT_TERMINAL = range(5)
 
 
-@jit
+@kernel
 def _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, kind, n2, gd, scratch, grav, Edot, n_hold,
                 dV_rejoin):
     """The transition's phase past Ē (docs/method.md, the rejoin): the departure's arc
@@ -494,7 +494,7 @@ def _rejoin_law(g, model, atm, p, y, alpha, phase, passed, flying, kind, n2, gd,
     return phase, n_hold, dV_rejoin
 
 
-@jit
+@kernel
 def _transition_load_factor(phase, kind, n1, n2, n_hold):
     """The commanded load factor of a transition's phase: the departure's n1, or the
     rejoin's predicted arc (re-aimed, :func:`_rejoin_law`) no harder than a little
@@ -506,7 +506,7 @@ def _transition_load_factor(phase, kind, n1, n2, n_hold):
     return min(max(n_hold, 1.0), n_cap) if kind != 2 else max(min(n_hold, 1.0), n_cap)
 
 
-@jit
+@kernel
 def _zoom_law(h, V, gamma, zoom, grav, pushing, dV_push, n_push):
     """The terminal manoeuvre's command (docs/method.md, the terminal manoeuvre): the
     pull-up at ``zoom[ZOOM_PULL]`` with α capped until the arc that levels at the
@@ -529,7 +529,7 @@ def _zoom_law(h, V, gamma, zoom, grav, pushing, dV_push, n_push):
     return min(n_push, 1.0), math.inf, pushing, dV_push, n_push
 
 
-@jit
+@kernel
 def _track_law(g, atm, p, E, passed, y, gd, scratch, grav, Edot):
     """The tracking law's load factor toward the branch (:func:`track_load_factor`):
     h* (smoothed over ``p.smoothing``, :func:`smoothed_branch`) kept a little above the
@@ -548,7 +548,7 @@ def _track_law(g, atm, p, E, passed, y, gd, scratch, grav, Edot):
     return track_load_factor(h, V, gamma, h_ref, math.asin(s), grav, p)
 
 
-@jit
+@kernel
 def _step_event(g, p, phase, passed, flying, Ebar_flying, m, E, E_new, E_stop, gamma, gamma_new, zoom, pushing):
     """The earliest event within a step from E to E_new (a step at a time: the
     rejoin's hand-over is taken at the start of the step after it, by
@@ -582,7 +582,7 @@ def _step_event(g, p, phase, passed, flying, Ebar_flying, m, E, E_new, E_stop, g
     return event, frac, E_target, slot
 
 
-@jit
+@kernel
 def _jumps_passed(g, p, y, passed):
     """The passed-jumps mask with every jump at or below the state's energy added (a
     jump tracked through). """

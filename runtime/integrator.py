@@ -22,7 +22,7 @@ from .alpha import alpha_for_load_factor_s, normal_terms_s
 from .alpha import normal_residual_s as _normal_residual_s
 from .earth import energy_height_s
 from .eom import forces_s, rhs_forces_s
-from .jit import jit
+from .jit import jit, kernel
 
 __all__ = ["ARC_STATUS", "ARC_COLUMNS", "ARC_RECORD", "alpha_warm", "alpha_warm_found",
            "land_on_energy", "fly_arc", "fly_arc_lanes"]
@@ -44,7 +44,7 @@ ARC_RECORD = ("t", "h", "V", "gamma", "m", "range", "volume", "cost", "E", "alph
 _ENERGY_EVENT_TOLERANCE = 1e-3
 
 
-@jit
+@kernel
 def _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, out):
     """One RK4 step with the controls held; returns the forces at its start."""
     f1 = rhs_forces_s(y[0], y[1], y[2], y[3], alpha, pa, pr, model, atm, p.omega_gamma, p.radius, p.flat_earth,
@@ -66,7 +66,7 @@ def _rk4(y, alpha, pa, pr, model, atm, p, dt, k1, k2, k3, k4, tmp, out):
     return f1
 
 
-@jit
+@kernel
 def alpha_warm_found(model, atm, h, V, m, pa, pr, n, alpha0, radius, flat_earth):
     """α for the load factor n by secant iterations from the previous step's α0 (a few
     lift evaluations), falling back to the full bracketed solve
@@ -95,13 +95,13 @@ def alpha_warm_found(model, atm, h, V, m, pa, pr, n, alpha0, radius, flat_earth)
     return alpha_for_load_factor_s(model, atm, h, V, m, pa, pr, n, radius, flat_earth)
 
 
-@jit
+@kernel
 def alpha_warm(model, atm, h, V, m, pa, pr, n, alpha0, radius, flat_earth):
     """:func:`alpha_warm_found`'s α (saturated at a limit where n is out of reach). [rad]"""
     return alpha_warm_found(model, atm, h, V, m, pa, pr, n, alpha0, radius, flat_earth)[0]
 
 
-@jit
+@kernel
 def land_on_energy(y, alpha, pa, pr, model, atm, p, dt, frac, E0, E_target, k1, k2, k3, k4, tmp, out):
     """The partial step from y that ends on the energy ``E_target``: a step of ``dt × frac``
     (frac the linear estimate, clamped to [0, 1]), then secant steps on the fraction
@@ -131,7 +131,7 @@ def land_on_energy(y, alpha, pa, pr, model, atm, p, dt, frac, E0, E_target, k1, 
     return frac
 
 
-@jit
+@kernel
 def _write_arc_row(rec, k, t, y, E, alpha):
     if k < rec.shape[0]:
         rec[k, 0] = t

@@ -43,6 +43,11 @@ if _numba is not None:
     #   functions never allocate nor keep an array; with reference counting on, every
     #   call that receives a VehicleModel increments and decrements the counts of its
     #   ~36 arrays atomically, which made a right-hand side cost ~2.5 µs instead of ~0.3.
+    #   The same holds for every function a flight step calls with the Guide or the
+    #   VehicleModel (the guidance, the laws, the RK4 step, the α solve): they are
+    #   kernels too, and only the functions that allocate (fly_segment, fly_arc, the
+    #   array loops) keep reference counting. As @jit, the atomic counts were a third of
+    #   an ssto flight's time (perf: lock incq/decq in NRT_incref/NRT_decref).
     _KERNEL_OPTIONS = {"cache": True, "error_model": "numpy"}
     try:
         from numba.core.cpu import CPUTargetOptions as _TargetOptions
