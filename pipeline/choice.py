@@ -14,9 +14,8 @@ import xarray as xr
 
 from eclimb.runtime.atmosphere import Atmosphere
 from eclimb.runtime.constants import EARTH_RADIUS, G_STANDARD
-from eclimb.runtime.eom import OBJECTIVES
-from eclimb.runtime.flight import FlightSettings, _climb
-from eclimb.runtime.guidance import END, R_COST, ZOOM_SIZE, Params, guide_at
+from eclimb.runtime.flight import FlightSettings, _climb, law_params
+from eclimb.runtime.guidance import END, R_COST, ZOOM_SIZE, guide_at
 from eclimb.runtime.guide import resolve_guide
 from eclimb.runtime.schema import CHOICE_VARIABLES
 from eclimb.runtime.table_vehicle import check_vehicle_sha256, table_vehicle
@@ -71,12 +70,8 @@ def transition_choice(table: xr.Dataset, dt: float = 1.0, *,
     fixed = FlightSettings(search=False)  # the table's departures: what it stores is compared
     for k, K in enumerate(Ks):
         guide = resolve_guide(table, float(K), None, "table")
-        p = Params(omega_gamma=float(table.attrs["omega_gamma"]), radius=EARTH_RADIUS, flat_earth=flat, K=float(K),
-                   objective=OBJECTIVES[table.attrs["objective"]], dt=dt, omega=FlightSettings.DEFAULTS["omega"],
-                   zeta=FlightSettings.DEFAULTS["zeta"],
-                   max_correction=math.radians(FlightSettings.DEFAULTS["max_correction_deg"]), min_altitude=-1e300,
-                   max_mach=1e300, mass_min=float(v.mass_range[0]), t_max=FlightSettings.DEFAULTS["t_max"],
-                   fly_transitions=True, smoothing=FlightSettings.DEFAULTS["smoothing_m"])
+        p = law_params(fixed, objective=table.attrs["objective"], omega_gamma=float(table.attrs["omega_gamma"]),
+                       flat_earth=flat, K=float(K), dt=dt, mass_min=float(v.mass_range[0]))
         for j, m in enumerate(masses):
             col = table["jump_E"].values[:, j, k]
             order = np.argsort(np.where(np.isfinite(col), col, np.inf))

@@ -334,15 +334,25 @@ def _prepare(gd: "Guidance", mission, n1, n2, transitions, settings) -> _Job:
 
 def _params(table, mission, vehicle, s) -> Params:
     lim = mission.limits
+    return law_params(s, objective=table.attrs["objective"], omega_gamma=float(mission.omega_gamma),
+                      flat_earth=bool(mission.flat_earth), K=float(mission.K_kg_m3),
+                      dt=float(s["dt"]) or (0.5 if mission.end.kind == "point" else 1.0),
+                      mass_min=float(vehicle.mass_range[0]), min_altitude=lim.min_altitude_m, max_mach=lim.max_mach)
+
+
+def law_params(s: "FlightSettings", *, objective: str, omega_gamma: float, flat_earth: bool, K: float, dt: float,
+               mass_min: float, min_altitude: float | None = None, max_mach: float | None = None) -> Params:
+    """The kernels' :class:`~eclimb.runtime.guidance.Params` of a flight: the laws'
+    settings ``s`` (gains, limits, smoothing) and the mission's Earth model, K, step and
+    path limits (None: none). The one place they are put together, for the runtime's
+    flights and the build's choice flights (:mod:`eclimb.pipeline.choice`) alike.
+    [rad s-1, kg m-3, s, kg, m, 1]"""
     return Params(
-        omega_gamma=float(mission.omega_gamma), radius=EARTH_RADIUS, flat_earth=bool(mission.flat_earth),
-        K=float(mission.K_kg_m3), objective=OBJECTIVES[table.attrs["objective"]],
-        dt=float(s["dt"]) or (0.5 if mission.end.kind == "point" else 1.0),
-        omega=float(s["omega"]), zeta=float(s["zeta"]), max_correction=math.radians(s["max_correction_deg"]),
-        min_altitude=-1e300 if lim.min_altitude_m is None else float(lim.min_altitude_m),
-        max_mach=1e300 if lim.max_mach is None else float(lim.max_mach),
-        mass_min=float(vehicle.mass_range[0]), t_max=float(s["t_max"]), fly_transitions=True,
-        smoothing=float(s["smoothing_m"]))
+        omega_gamma=omega_gamma, radius=EARTH_RADIUS, flat_earth=flat_earth, K=K, objective=OBJECTIVES[objective],
+        dt=dt, omega=float(s["omega"]), zeta=float(s["zeta"]), max_correction=math.radians(s["max_correction_deg"]),
+        min_altitude=-1e300 if min_altitude is None else float(min_altitude),
+        max_mach=1e300 if max_mach is None else float(max_mach),
+        mass_min=mass_min, t_max=float(s["t_max"]), fly_transitions=True, smoothing=float(s["smoothing_m"]))
 
 
 def _record(job: _Job) -> tuple:
