@@ -24,7 +24,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.special import erf, erfinv
 
 from .constants import G_STANDARD
 from .errors import OptionError
@@ -77,6 +76,10 @@ def _eq19(V1, V2, n1, n2, gamma1, gamma2, omega_gamma, radius, g):
 
 
 def _exact(V1, V2, n1, n2, gamma1, gamma2, omega_gamma, radius, g):
+    # imported here: scipy.special costs a quarter of a second of every start-up, and
+    # only this variant (method="exact" with a finite radius) needs it
+    from scipy.special import erf, erfinv
+
     c1, c2 = np.cos(gamma1), np.cos(gamma2)
     if radius is None:
         # c V − n V − (Ω/g) V² is constant on an arc
