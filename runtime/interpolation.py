@@ -22,7 +22,7 @@ Methods
     neighbouring nodes). Queries outside the axes are clamped to them.
 ``"cubic"``
     Tensor-product cubic spline with not-a-knot ends (scipy's ``CubicSpline`` along
-    each axis), stored as bicubic polynomial patches. Outside the axes it either clamps
+    each axis, :func:`not_a_knot_coefficients`), stored as bicubic polynomial patches. Outside the axes it either clamps
     or continues the end patches (``extrapolate=True``).
 """
 
@@ -130,10 +130,45 @@ def table1d(x, y, method: str = "pchip") -> Table1D:
     return Table1D(x, y, d, METHODS[method])
 
 
+def not_a_knot_coefficients(x, y, axis: int = 0) -> np.ndarray:
+    """Piecewise-polynomial coefficients of the cubic spline with not-a-knot ends through
+    ``y`` along ``axis`` at the nodes ``x`` (increasing, at least 4).
+
+    Returns
+    -------
+    ndarray, shape (4, len(x) − 1) + the other axes of ``y``
+        ``c[k, i]`` multiplies ``(q − x[i])**(3 − k)`` on [x[i], x[i+1]]: the layout (and
+        the spline) of scipy's ``CubicSpline(x, y, axis=axis).c``, to rounding. The node
+        slopes solve the n × n system of C2 continuity at the interior nodes and equal
+        third derivatives across the second and the last-but-one node (a dense solve:
+        vehicle tables have tens of nodes).
+    """
+    x = np.asarray(x, dtype=np.float64)
+    yy = np.moveaxis(np.asarray(y, dtype=np.float64), axis, 0)
+    rest = yy.shape[1:]
+    yy = yy.reshape(x.size, -1)
+    n = x.size
+    h = np.diff(x)
+    m = np.diff(yy, axis=0) / h[:, None]
+    A = np.zeros((n, n))
+    B = np.empty((n, yy.shape[1]))
+    i = np.arange(1, n - 1)
+    A[i, i - 1] = h[1:]
+    A[i, i] = 2.0 * (h[:-1] + h[1:])
+    A[i, i + 1] = h[:-1]
+    B[1:-1] = 3.0 * (h[1:, None] * m[:-1] + h[:-1, None] * m[1:])
+    A[0, 0], A[0, 1] = h[1], h[0] + h[1]
+    B[0] = ((h[0] + 2.0 * (h[0] + h[1])) * h[1] * m[0] + h[0] ** 2 * m[1]) / (h[0] + h[1])
+    A[-1, -1], A[-1, -2] = h[-2], h[-2] + h[-1]
+    B[-1] = (h[-1] ** 2 * m[-2] + (2.0 * (h[-2] + h[-1]) + h[-1]) * h[-2] * m[-1]) / (h[-2] + h[-1])
+    d = np.linalg.solve(A, B)
+    t = (d[:-1] + d[1:] - 2.0 * m) / h[:, None]
+    c = np.stack([t / h[:, None], (m - d[:-1]) / h[:, None] - t, d[:-1], yy[:-1]])
+    return c.reshape((4, n - 1) + rest)
+
+
 def table2d(x, y, values, method: str = "pchip", extrapolate: bool = False) -> Table2D:
     """Prepare a 2-D table over (x, y) with ``values[i, j]`` at (x[i], y[j])."""
-    from scipy.interpolate import CubicSpline  # construction only
-
     x = np.ascontiguousarray(x, dtype=np.float64)
     y = np.ascontiguousarray(y, dtype=np.float64)
     values = np.ascontiguousarray(values, dtype=np.float64)
@@ -145,8 +180,8 @@ def table2d(x, y, values, method: str = "pchip", extrapolate: bool = False) -> T
     if method == "cubic":
         if x.size < 4 or y.size < 4:
             raise OptionError(f"method='cubic' needs at least 4 nodes per axis, got {x.size} x {y.size}")
-        along_y = CubicSpline(y, values, axis=1).c  # (4, ny-1, nx)
-        coef = CubicSpline(x, along_y, axis=2).c  # (4, nx-1, 4, ny-1)
+        along_y = not_a_knot_coefficients(y, values, axis=1)  # (4, ny-1, nx)
+        coef = not_a_knot_coefficients(x, along_y, axis=2)  # (4, nx-1, 4, ny-1)
         coef = np.ascontiguousarray(coef)
     else:
         coef = np.zeros((4, 0, 4, 0))

@@ -24,7 +24,7 @@ from scipy.interpolate import (
     RegularGridInterpolator,
 )
 
-from eclimb.runtime.interpolation import interp1d, interp2d, table1d, table2d
+from eclimb.runtime.interpolation import interp1d, interp2d, not_a_knot_coefficients, table1d, table2d
 
 # Agreement with scipy's PCHIP: the same formulas evaluated in a different order, so
 # only round-off separates them (observed ~1e-15 relative to the data scale); 1e-12
@@ -277,6 +277,21 @@ def test_2d_cubic_matches_rect_bivariate_spline(rng, shape):
     ref = RectBivariateSpline(x, y, v, kx=3, ky=3, s=0).ev(qx, qy)
     got = interp2d(table2d(x, y, v, "cubic"), qx, qy)
     np.testing.assert_allclose(got, ref, rtol=0.0, atol=CUBIC_TOL * np.abs(v).max())
+
+
+@pytest.mark.parametrize("n", [4, 5, 9, 16])
+@pytest.mark.parametrize("axis", [0, 1])
+def test_not_a_knot_coefficients_are_scipys(rng, n, axis):
+    # The spline's own solve (scipy is not imported at run time): the layout and the
+    # values of CubicSpline(...).c. Node spacings within a factor 3 of each other, as
+    # vehicle tables; 1e-13 of the coefficients' scale is round-off (observed ~1e-15).
+    x = np.cumsum(rng.uniform(1.0, 3.0, n))
+    y = rng.normal(size=(n, 3)) * 1e4
+    y = y if axis == 0 else y.T
+    got = not_a_knot_coefficients(x, y, axis=axis)
+    ref = CubicSpline(x, y, axis=axis).c
+    assert got.shape == ref.shape
+    np.testing.assert_allclose(got, ref, rtol=0.0, atol=1e-13 * np.abs(ref).max())
 
 
 def test_2d_cubic_reproduces_polynomials_exactly(rng):
