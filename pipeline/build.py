@@ -3,8 +3,9 @@
 One task computes one (mass, K) column over the whole energy grid and finds and
 refines the jumps of that column (a few seconds of work each: sensible tasks, and
 jump detection needs the whole column). Tasks run on dask's local process pool by
-default (measured faster than threads here: the kernels are many small numpy
-operations and hold the GIL much of the time; ``benchmarks/bench_build.py``), or on a
+default (threads are as fast since the numpy stages became compiled loops: the ssto's
+default table 10.9 s against 10.8 s on two cores, ``benchmarks/bench_build.py``; the
+pool's workers are killed with a failed or interrupted build), or on a
 dask.distributed cluster given by address or Client. The same graph runs either way
 and gives bit-identical tables.
 """
