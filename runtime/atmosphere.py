@@ -229,12 +229,18 @@ def _us76_columns(top: float, step: float) -> list[np.ndarray]:
 
 
 def _shipped_us76_columns() -> list[np.ndarray]:
-    """The default grid's columns from the shipped file (computed if it is missing)."""
+    """The default grid's columns from the shipped file (computed where it is missing or
+    holds another grid)."""
+    n = int(round(_SHIPPED_GRID[0] / _SHIPPED_GRID[1])) + 1
     try:
         with np.load(_SHIPPED_FILE) as f:
-            return [np.array(f[name], dtype=np.float64) for name in _COLUMNS]
+            if (float(f["top"]), float(f["step"])) == _SHIPPED_GRID:
+                columns = [np.array(f[name], dtype=np.float64) for name in _COLUMNS]
+                if all(c.shape == (n,) for c in columns):
+                    return columns
     except FileNotFoundError:
-        return _us76_columns(*_SHIPPED_GRID)
+        pass
+    return _us76_columns(*_SHIPPED_GRID)
 
 
 def write_shipped_us76(path: str | Path = _SHIPPED_FILE) -> Path:
