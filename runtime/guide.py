@@ -71,7 +71,8 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
                     np.where(np.isfinite(a) & (wk < 0.5), a, np.where(np.isfinite(b) & (wk >= 0.5), b, np.nan)))
     below_target = np.sum(np.isfinite(Ebar)[:, None, :] & (Ebar[:, None, :] <= energy[None, :, None]), axis=0)
     names = GUIDE_VARIABLES
-    raw = {n: table[n].values.astype(np.float64) for n in names}  # (branch, energy, mass, K)
+    # (branch, energy, mass) at the two K nodes, float
+    raw = {n: {k: table[n].values[..., k].astype(np.float64) for k in {ka, kb}} for n in names}
     values = np.full((len(names), 2, energy.size, masses.size), np.nan)
     acc = np.zeros((len(names), 2, energy.size, masses.size))
     wsum = np.zeros((2, energy.size, masses.size))
@@ -84,9 +85,9 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
         d = np.abs(below_target - below)  # (energy, mass)
         for out_b in (0, 1):
             src = np.where(d == 0, out_b, 1 - out_b)  # which stored maximum of node k is ours
-            usable = (d <= 1) & (np.take_along_axis(raw["valid"][:, :, :, k], src[None], 0)[0] > 0)
+            usable = (d <= 1) & (np.take_along_axis(raw["valid"][k], src[None], 0)[0] > 0)
             for v, name in enumerate(names):
-                x = np.take_along_axis(raw[name][:, :, :, k], src[None], 0)[0]
+                x = np.take_along_axis(raw[name][k], src[None], 0)[0]
                 if name in ("pi_a", "pi_r"):
                     if k == near:
                         values[v, out_b] = np.where(usable, x, np.nan)
@@ -103,14 +104,17 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
     n_slot = jE.shape[0]
     pairs = np.zeros((n_slot, masses.size, 6))
     if n_slot and mode != "track":
-        st = table["transition_status"].values[:, :, :, :, near]  # (slot, n1, n2, mass)
-        tn1 = table["transition_n1"].values[:, :, :, :, near]
-        tn2 = table["transition_n2"].values[:, :, :, :, near]
+        # numpy arrays at the nearer K node, taken once (an xarray lookup per element was
+        # most of a resolution's 40-60 ms)
+        at = {name: table[name].values[..., near] for name in
+              ("transition_status", "transition_n1", "transition_n2", "depart_E", "V_bar", "rejoin_E", "best_n1",
+               "best_n2", "pair_cost", "track_cost")}
+        st, tn1, tn2 = at["transition_status"], at["transition_n1"], at["transition_n2"]  # (slot, n1, n2, mass)
         for s in range(n_slot):
             for j in range(masses.size):
                 if pair is None:
-                    b1 = table["best_n1"].values[s, j, near]
-                    b2 = table["best_n2"].values[s, j, near]
+                    b1 = at["best_n1"][s, j]
+                    b2 = at["best_n2"][s, j]
                     hit = np.argwhere((tn1[s, :, :, j] == b1) & (tn2[s, :, :, j] == b2))
                     if not np.isfinite(b1) or hit.size == 0:
                         continue
@@ -119,13 +123,10 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
                     a, b = pair
                 if st[s, a, b, j] != 0:
                     continue
-                if mode == "auto" and not (table["pair_cost"].values[s, j, near]
-                                           < table["track_cost"].values[s, j, near]):
+                if mode == "auto" and not (at["pair_cost"][s, j] < at["track_cost"][s, j]):
                     continue  # tracking straight through it was cheaper (or the comparison failed)
-                sel = dict(jump=s, n1=a, n2=b, mass=j, K=near)
-                pairs[s, j] = (1.0, float(table["transition_n1"][sel]), float(table["transition_n2"][sel]),
-                               float(table["depart_E"][sel]), float(table["V_bar"][sel]),
-                               float(table["rejoin_E"][sel]))
+                pairs[s, j] = (1.0, float(tn1[s, a, b, j]), float(tn2[s, a, b, j]), float(at["depart_E"][s, a, b, j]),
+                               float(at["V_bar"][s, a, b, j]), float(at["rejoin_E"][s, a, b, j]))
     kind = table["jump_kind"].values[:, :, near].astype(np.int64)
     guide = Guide(energy.astype(np.float64), (1.0 / masses)[::-1].copy(), values[:, :, :, ::-1].copy(),
                   Ebar[:, ::-1].copy(), kind[:, ::-1].copy(), pairs[:, ::-1].copy())
