@@ -342,11 +342,30 @@ def _params(table, mission, vehicle, s) -> Params:
 
 def law_params(s: "FlightSettings", *, objective: str, omega_gamma: float, flat_earth: bool, K: float, dt: float,
                mass_min: float, min_altitude: float | None = None, max_mach: float | None = None) -> Params:
-    """The kernels' :class:`~eclimb.runtime.guidance.Params` of a flight: the laws'
-    settings ``s`` (gains, limits, smoothing) and the mission's Earth model, K, step and
-    path limits (None: none). The one place they are put together, for the runtime's
-    flights and the build's choice flights (:mod:`eclimb.pipeline.choice`) alike.
-    [rad s-1, kg m-3, s, kg, m, 1]"""
+    """The kernels' :class:`~eclimb.runtime.guidance.Params` of a flight: the one place
+    they are put together, for the runtime's flights and the build's choice flights
+    (:mod:`eclimb.pipeline.choice`) alike.
+
+    Parameters
+    ----------
+    s : FlightSettings
+        The laws' settings: tracking gains, the altitude term's limit, ``t_max``,
+        ``smoothing_m``.
+    objective : {"fuel", "time"}
+        The table's objective.
+    omega_gamma : float
+        Coriolis term Ω_γ. [rad s-1]
+    flat_earth : bool
+        Constant g and no centrifugal term.
+    K : float
+        Fuel-volume weight. [kg m-3]
+    dt : float
+        Integration step. [s]
+    mass_min : float
+        The vehicle's smallest mass (fuel exhausted below it). [kg]
+    min_altitude, max_mach : float or None
+        The mission's path limits [m, 1]; None: none.
+    """
     return Params(
         omega_gamma=omega_gamma, radius=EARTH_RADIUS, flat_earth=flat_earth, K=K, objective=OBJECTIVES[objective],
         dt=dt, omega=float(s["omega"]), zeta=float(s["zeta"]), max_correction=math.radians(s["max_correction_deg"]),

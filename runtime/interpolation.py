@@ -22,8 +22,9 @@ Methods
     neighbouring nodes). Queries outside the axes are clamped to them.
 ``"cubic"``
     Tensor-product cubic spline with not-a-knot ends (scipy's ``CubicSpline`` along
-    each axis, :func:`not_a_knot_coefficients`), stored as bicubic polynomial patches. Outside the axes it either clamps
-    or continues the end patches (``extrapolate=True``).
+    each axis, solved here: :func:`not_a_knot_coefficients`), stored as bicubic
+    polynomial patches. Outside the axes it either clamps or continues the end patches
+    (``extrapolate=True``).
 """
 
 from __future__ import annotations

@@ -76,15 +76,15 @@ def _eq19(V1, V2, n1, n2, gamma1, gamma2, omega_gamma, radius, g):
 
 
 def _exact(V1, V2, n1, n2, gamma1, gamma2, omega_gamma, radius, g):
-    # imported here: scipy.special costs a quarter of a second of every start-up, and
-    # only this variant (method="exact" with a finite radius) needs it
-    from scipy.special import erf, erfinv
-
     c1, c2 = np.cos(gamma1), np.cos(gamma2)
     if radius is None:
         # c V − n V − (Ω/g) V² is constant on an arc
         rhs = (c2 - n2) * V2 - (c1 - n1) * V1 - omega_gamma / g * (V2**2 - V1**2)
         return rhs / (n1 - n2)
+    # imported here: scipy.special costs a quarter of a second of every start-up, and
+    # only this case (method="exact" with a finite radius) needs it
+    from scipy.special import erf, erfinv
+
     a = 1.0 / (2.0 * g * radius)
     scale = np.sqrt(np.pi / (4.0 * a))
 
