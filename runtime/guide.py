@@ -106,9 +106,10 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
     if n_slot and mode != "track":
         # numpy arrays at the nearer K node, taken once (an xarray lookup per element was
         # most of a resolution's 40-60 ms)
+        # (pair_cost and track_cost only for "auto": a table being built has no choice yet)
         at = {name: table[name].values[..., near] for name in
               ("transition_status", "transition_n1", "transition_n2", "depart_E", "V_bar", "rejoin_E", "best_n1",
-               "best_n2", "pair_cost", "track_cost")}
+               "best_n2") + (("pair_cost", "track_cost") if mode == "auto" else ())}
         st, tn1, tn2 = at["transition_status"], at["transition_n1"], at["transition_n2"]  # (slot, n1, n2, mass)
         for s in range(n_slot):
             for j in range(masses.size):
