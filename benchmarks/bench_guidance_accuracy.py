@@ -1,14 +1,12 @@
-"""Accuracy of the two interpolations of a table: ``eclimb.lookup`` and a flight's guidance.
+"""Accuracy of the two methods of ``eclimb.lookup``: cubic (the default) and linear (what
+a flight reads: ``tests/runtime/test_table_accuracy.py`` holds it equal to the flights'
+guide_at, bit for bit).
 
-A flight reads its table through :func:`eclimb.runtime.guide.resolve_guide` (the table
-at the mission's K) and :func:`eclimb.runtime.guidance.guide_at` (bilinear in E and 1/m,
-never across a jump); ``eclimb.lookup`` is cubic where the nodes around the query share
-throttles and constraint. This prints, per shipped table, how far each lies from the
-optimum computed directly (``eclimb.energy_state``) at random off-grid points (log-
-uniform in E, uniform in m and K, seed 2026): the largest relative error of V* (the
-guidance's from E and its h*) and of P/Φ, the share of points with P/Φ within 0.1 %,
-and the share with the direct optimum's throttles. Points are those where both
-interpolations and the direct solve have an optimum, in grid cells whose corners share
+This prints, per shipped table, how far each lies from the optimum computed directly
+(``eclimb.energy_state``) at random off-grid points (log-uniform in E, uniform in m and
+K, seed 2026): the largest relative error of V* and of P/Φ, the share of points with
+P/Φ within 0.1 %, and the share with the direct optimum's throttles. Points are those
+where both methods and the direct solve have an optimum, in grid cells whose corners share
 throttles and active constraint, with no jump of the cell's corner columns within one
 energy cell (the "smooth" points of ``tests/runtime/test_table_accuracy.py``, which
 also tests the branch choice near jumps).
@@ -23,9 +21,6 @@ import argparse
 import numpy as np
 
 import eclimb
-from eclimb.runtime.constants import EARTH_RADIUS, G_STANDARD
-from eclimb.runtime.guidance import guide_at
-from eclimb.runtime.guide import resolve_guide
 
 
 def _smooth(table, E, m, K) -> np.ndarray:
@@ -53,26 +48,12 @@ def _smooth(table, E, m, K) -> np.ndarray:
     return far
 
 
-def _flight_guidance(table, E, m, K):
-    """V*, P/Φ and the throttles a flight at K reads at (E, m) (NaN where none)."""
-    flat = table.attrs["earth_model"] == "flat"
-    out = np.full((4, E.size), np.nan)
-    gd = np.zeros(9)
-    for i in range(E.size):
-        guide = resolve_guide(table, float(K[i]), None, "table")
-        if guide_at(guide, float(E[i]), float(m[i]), 0, gd):
-            h = gd[0]
-            pot = h if flat else h * EARTH_RADIUS / (EARTH_RADIUS + h)
-            out[:, i] = np.sqrt(2.0 * G_STANDARD * (E[i] - pot)), gd[2] / gd[3], gd[5], gd[6]
-    return out
-
-
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=240)
     ap.add_argument("--seed", type=int, default=2026)
     args = ap.parse_args(argv)
-    print(f"{'table':6} {'interpolation':14} {'points':>6} {'worst V*':>9} {'worst P/Phi':>12} "
+    print(f"{'table':6} {'method':16} {'points':>6} {'worst V*':>9} {'worst P/Phi':>12} "
           f"{'P/Phi < 0.1 %':>14} {'throttles':>10}")
     for name in ("f4", "ssto"):
         table = eclimb.open_table(name)
@@ -85,9 +66,10 @@ def main(argv=None) -> None:
         direct = eclimb.energy_state(vehicle, E, m, K, objective=table.attrs["objective"],
                                      flat_earth=table.attrs["earth_model"] == "flat",
                                      omega_gamma=table.attrs["omega_gamma"]).sel(branch=0)
-        look = eclimb.lookup(table, E, m, K)
-        ways = {"lookup": np.stack([look[v].values for v in ("V", "P_over_Phi", "pi_a", "pi_r")]),
-                "flight guide": _flight_guidance(table, E, m, K)}
+        ways = {}
+        for way, method in (("cubic", "cubic"), ("linear (flight)", "linear")):
+            look = eclimb.lookup(table, E, m, K, method=method)
+            ways[way] = np.stack([look[v].values for v in ("V", "P_over_Phi", "pi_a", "pi_r")])
         use = direct.valid.values & _smooth(table, E, m, K)
         for got in ways.values():
             use &= np.isfinite(got[0]) & np.isfinite(got[1])
@@ -95,7 +77,7 @@ def main(argv=None) -> None:
             err_V = np.abs(V[use] / direct.V.values[use] - 1.0)
             err_J = np.abs(J[use] / direct.P_over_Phi.values[use] - 1.0)
             same = (pa[use] == direct.pi_a.values[use]) & (pr[use] == direct.pi_r.values[use])
-            print(f"{name:6} {way:14} {use.sum():6d} {100 * err_V.max():8.3f}% {100 * err_J.max():11.3f}% "
+            print(f"{name:6} {way:16} {use.sum():6d} {100 * err_V.max():8.3f}% {100 * err_J.max():11.3f}% "
                   f"{100 * np.mean(err_J < 1e-3):13.1f}% {100 * same.mean():9.1f}%")
 
 

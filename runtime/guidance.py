@@ -8,8 +8,11 @@ checking path. :mod:`eclimb.runtime.flight` prepares the inputs and reads the re
 The guidance is a :class:`Guide`: the table resolved at one K (the mission's) over
 (energy, mass), for the two stored maxima of each node, with the jumps and the chosen
 transition of each jump at every mass node. At a query (E, m) it picks, node by node,
-the maximum on the same stretch of path as the query (docs/method.md: Flying: never interpolate
-across a jump cell), and interpolates bilinearly in E and 1/m.
+the maximum on the same stretch of path as the query (:func:`node_branch`; docs/method.md:
+Flying a mission: never interpolate across a jump cell), and interpolates bilinearly in
+E and 1/m (:func:`guide_at`). :mod:`eclimb.runtime.branch` resolves the table at K and
+serves ``eclimb.lookup`` with the same choice of maximum (its ``method="linear"`` is
+this guidance).
 """
 
 from __future__ import annotations
@@ -157,6 +160,25 @@ def _node_slots(g, i, j):
 
 
 @kernel
+def node_branch(g, ii, jj, q_exist, q_below):
+    """Which stored maximum of node (energy ii, mass jj) is the query's, given the query's
+    jump masks (:func:`_query_slots`): 0 where node and query lie on the same side of
+    every jump both have, 1 (the node's other maximum) where of one, −1 where of more or
+    where that maximum is not valid (the node does not count)."""
+    n_exist, n_below = _node_slots(g, ii, jj)
+    d = _bits((q_below ^ n_below) & q_exist & n_exist)
+    if d == 0:
+        br = 0
+    elif d == 1:
+        br = 1
+    else:
+        return -1
+    if g.values[_VALID, br, ii, jj] < 0.5:
+        return -1
+    return br
+
+
+@kernel
 def _bits(x):
     n = 0
     while x:
@@ -206,17 +228,8 @@ def guide_at(g, E, m, passed, out):
         for b in range(2):
             ii = i + a
             jj = j + b
-            # the jumps on which node and query disagree (where both have the jump): none,
-            # the node's optimum is the query's maximum; one, the node's other maximum
-            n_exist, n_below = _node_slots(g, ii, jj)
-            d = _bits((q_below ^ n_below) & q_exist & n_exist)
-            if d == 0:
-                br = 0
-            elif d == 1:
-                br = 1
-            else:
-                continue
-            if g.values[_VALID, br, ii, jj] < 0.5:
+            br = node_branch(g, ii, jj, q_exist, q_below)
+            if br < 0:
                 continue
             wa = we if a == 1 else 1.0 - we
             wb = wm if b == 1 else 1.0 - wm

@@ -13,6 +13,7 @@ import numpy as np
 import xarray as xr
 
 from .atmosphere import Atmosphere
+from .branch import LABEL_VARIABLES, k_cell, resolve_nodes
 from .errors import MissionError, OptionError, TableError, show_value
 from .file_hash import table_sha256
 from .guidance import GUIDE_VARIABLES, Guide
@@ -45,61 +46,37 @@ def _pair_index(table: xr.Dataset, n1, n2) -> tuple[int, int] | None:
     return out[0], out[1]
 
 
-def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mode: str) -> Guide:
+def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mode: str,
+                  names: tuple[str, ...] = GUIDE_VARIABLES) -> Guide:
     """The table at the fuel-volume weight K, as the kernels read it.
 
     Between two K nodes each node's value is interpolated linearly in K on the maximum
     that lies on the same stretch of path (counted by the jumps below it, with the jump
-    energies themselves interpolated in K); throttles come from the nearer K node. Each
-    jump's transition (the table's best pair, or ``pair`` as grid indices) comes from the
-    nearer K node: with ``mode`` "table" wherever that pair flies, with "auto" only where
-    the table's comparison (``pair_cost`` < ``track_cost``) says it beats tracking
-    through, with "track" nowhere.
+    energies themselves interpolated in K); throttles come from the nearer K node
+    (:func:`~eclimb.runtime.branch.resolve_node`). Each jump's transition (the table's
+    best pair, or ``pair`` as grid indices) comes from the nearer K node: with ``mode``
+    "table" wherever that pair flies, with "auto" only where the table's comparison
+    (``pair_cost`` < ``track_cost``) says it beats tracking through, with "track"
+    nowhere. ``names``: the branch variables of the Guide's values, starting with
+    :data:`~eclimb.runtime.guidance.GUIDE_VARIABLES` (which the flights read).
     """
+    if tuple(names[:len(GUIDE_VARIABLES)]) != GUIDE_VARIABLES:
+        raise OptionError(f"names={names!r}: expected {GUIDE_VARIABLES!r} first")
     Ks = table["K"].values
-    energy = table["energy"].values
+    energy = table["energy"].values.astype(np.float64)
     masses = table["mass"].values
-    if Ks.size == 1:
-        ka, kb, wk = 0, 0, 0.0
-    else:
-        ka = int(np.clip(np.searchsorted(Ks, K, side="right") - 1, 0, Ks.size - 2))
-        kb = ka + 1
-        wk = float(np.clip((K - Ks[ka]) / (Ks[kb] - Ks[ka]), 0.0, 1.0))
+    ka, kb, wk = k_cell(Ks, K)
+    near = kb if wk >= 0.5 else ka
     jE = table["jump_E"].values  # (slot, mass, K)
     a, b = jE[:, :, ka], jE[:, :, kb]
     Ebar = np.where(np.isfinite(a) & np.isfinite(b), a + (b - a) * wk,
                     np.where(np.isfinite(a) & (wk < 0.5), a, np.where(np.isfinite(b) & (wk >= 0.5), b, np.nan)))
-    below_target = np.sum(np.isfinite(Ebar)[:, None, :] & (Ebar[:, None, :] <= energy[None, :, None]), axis=0)
-    names = GUIDE_VARIABLES
-    # (branch, energy, mass) at the two K nodes, float
-    raw = {n: {k: table[n].values[..., k].astype(np.float64) for k in {ka, kb}} for n in names}
-    values = np.full((len(names), 2, energy.size, masses.size), np.nan)
-    acc = np.zeros((len(names), 2, energy.size, masses.size))
-    wsum = np.zeros((2, energy.size, masses.size))
-    near = kb if wk >= 0.5 else ka
-    for k, w in ((ka, 1.0 - wk), (kb, wk)):
-        if w == 0.0 and k != near:
-            continue
-        e = jE[:, :, k]
-        below = np.sum(np.isfinite(e)[:, None, :] & (e[:, None, :] <= energy[None, :, None]), axis=0)
-        d = np.abs(below_target - below)  # (energy, mass)
-        for out_b in (0, 1):
-            src = np.where(d == 0, out_b, 1 - out_b)  # which stored maximum of node k is ours
-            usable = (d <= 1) & (np.take_along_axis(raw["valid"][k], src[None], 0)[0] > 0)
-            for v, name in enumerate(names):
-                x = np.take_along_axis(raw[name][k], src[None], 0)[0]
-                if name in ("pi_a", "pi_r"):
-                    if k == near:
-                        values[v, out_b] = np.where(usable, x, np.nan)
-                    continue
-                acc[v, out_b] += np.where(usable, w * x, 0.0)
-            wsum[out_b] += np.where(usable, w, 0.0)
-    ok = wsum > 0.0
-    for v, name in enumerate(names):
-        if name not in ("pi_a", "pi_r"):
-            values[v] = np.where(ok, acc[v] / np.where(ok, wsum, 1.0), np.nan)
-    values[names.index("valid")] = np.where(ok & np.isfinite(values[names.index("pi_a")]), 1.0, 0.0)
-    values = np.nan_to_num(values, nan=0.0)
+    # the two K nodes only (one where K is a node of a one-K table)
+    ks = [ka] if ka == kb else [ka, kb]
+    raw = np.stack([table[n].values[..., ks].astype(np.float64) for n in names])  # (var, branch, E, mass, k)
+    values = np.empty((len(names), 2, energy.size, masses.size))
+    resolve_nodes(raw, np.array([n in LABEL_VARIABLES for n in names]), np.ascontiguousarray(jE[:, :, ks], np.float64),
+                  energy, 0, len(ks) - 1, wk, values)
     # the transition of each jump, from the nearer K node
     n_slot = jE.shape[0]
     pairs = np.zeros((n_slot, masses.size, 6))
@@ -129,8 +106,8 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
                 pairs[s, j] = (1.0, float(tn1[s, a, b, j]), float(tn2[s, a, b, j]), float(at["depart_E"][s, a, b, j]),
                                float(at["V_bar"][s, a, b, j]), float(at["rejoin_E"][s, a, b, j]))
     kind = table["jump_kind"].values[:, :, near].astype(np.int64)
-    guide = Guide(energy.astype(np.float64), (1.0 / masses)[::-1].copy(), values[:, :, :, ::-1].copy(),
-                  Ebar[:, ::-1].copy(), kind[:, ::-1].copy(), pairs[:, ::-1].copy())
+    guide = Guide(energy, (1.0 / masses)[::-1].copy(), values, Ebar[:, ::-1].copy(), kind[:, ::-1].copy(),
+                  pairs[:, ::-1].copy())
     return guide
 
 

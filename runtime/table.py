@@ -28,9 +28,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .branch import LABEL_VARIABLES, lookup_points
 from .eom import OBJECTIVES
+from .guidance import GUIDE_VARIABLES
 from .errors import OptionError, TableError, show_value
-from .schema import (AXES, BRANCH_DIMS, EARTH_MODELS, JUMP_DIMS, JUMP_KINDS, LABELS, LAYOUT, REQUIRED_ATTRS,
+from .schema import (AXES, BRANCH_DIMS, EARTH_MODELS, JUMP_DIMS, JUMP_KINDS, LAYOUT, REQUIRED_ATTRS,
                      REQUIRED_VARIABLES, TABLE_FORMAT, TRANSITION_DIMS)
 from .vehicle_file import special_file_kind
 
@@ -437,42 +439,8 @@ def recorded_vehicle_file(table: xr.Dataset) -> tuple[Path | None, str]:
     return path, ""
 
 
-def _bracket(axis: np.ndarray, q: np.ndarray):
-    """Lower index and weight of linear interpolation on ``axis`` (clamped)."""
-    if axis.size == 1:
-        return np.zeros(q.shape, dtype=np.int64), np.zeros(q.shape)
-    i = np.clip(np.searchsorted(axis, q, side="right") - 1, 0, axis.size - 2)
-    w = np.clip((q - axis[i]) / (axis[i + 1] - axis[i]), 0.0, 1.0)
-    return i, w
-
-
-def _lagrange(q: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-    """Lagrange weights (k, N) of the k nodes (k, N) at q (N,)."""
-    k = nodes.shape[0]
-    w = np.ones(nodes.shape)
-    for a in range(k):
-        for b in range(k):
-            if a != b:
-                w[a] *= (q - nodes[b]) / (nodes[a] - nodes[b])
-    return w
-
-
-def _axis_weights(axis: np.ndarray, q: np.ndarray, cubic: bool):
-    """Node indices (k, N) and weights (k, N) on an axis: cubic Lagrange on the four
-    nodes around q where the axis has them, else linear; q is clamped to the axis."""
-    n = axis.size
-    if n == 1:
-        return np.zeros((1, q.size), dtype=np.int64), np.ones((1, q.size))
-    q = np.clip(q, axis[0], axis[-1])
-    i, t = _bracket(axis, q)
-    if not cubic or n < 4:
-        return np.stack([i, i + 1]), np.stack([1.0 - t, t])
-    idx = np.clip(i - 1, 0, n - 4)[None, :] + np.arange(4)[:, None]
-    return idx, _lagrange(q, axis[idx])
-
-
 def lookup(table: xr.Dataset, E, m, K=0.0,
-           variables=("V", "h", "P_over_Phi", "pi_a", "pi_r", "alpha")) -> xr.Dataset:
+           variables=("V", "h", "P_over_Phi", "pi_a", "pi_r", "alpha"), method: str = "cubic") -> xr.Dataset:
     """Branch-aware guidance at (E, m, K), never averaging across a jump.
 
     Parameters
@@ -483,6 +451,12 @@ def lookup(table: xr.Dataset, E, m, K=0.0,
         Energy [m], mass [kg] and fuel-volume weight [kg m-3], broadcast together.
     variables : sequence of str
         Branch variables to return.
+    method : {"cubic", "linear"}
+        Between the nodes: ``"linear"`` is a flight's guidance (bilinear in E and 1/m:
+        the h*, P, Φ and throttles a flight at that K reads there); ``"cubic"`` (the
+        default, closer to the optimum computed directly) is cubic where the 4 x 4 nodes
+        around the query are all on its maximum with the same throttles and active
+        constraint, bilinear elsewhere.
 
     Returns
     -------
@@ -490,7 +464,8 @@ def lookup(table: xr.Dataset, E, m, K=0.0,
         The variables (with the table's units) over the broadcast shape of the query
         (dimension ``point`` for 1-D queries, ``dim_0``… otherwise, none for scalars),
         with ``energy``, ``mass`` and ``K`` as coordinates; also ``jumps_below``, the
-        number of jumps below E on the query's path.
+        number of jumps below E on the query's path. NaN where no node around the query
+        holds its maximum.
 
     Raises
     ------
@@ -498,19 +473,21 @@ def lookup(table: xr.Dataset, E, m, K=0.0,
         A query outside the table is refused, not clamped nor extrapolated (as
         :func:`~eclimb.fly` refuses a mission outside it): an E, m or K that is NaN,
         infinite, or outside the table's energy, mass or K axis (a table with one K node
-        answers at that K only); or a name in ``variables`` that is not a branch
-        variable. One line naming the argument (with its index for an array), the value
-        and the table's range.
+        answers at that K only); a name in ``variables`` that is not a branch variable;
+        another ``method``. One line naming the argument (with its index for an array),
+        the value and the table's range.
     TableError
         A table that fails :func:`check_table` (checked once per Dataset).
 
     Notes
     -----
-    Energy: cubic Lagrange on the four nodes around E where all four carry the query's
-    maximum, else linear between the two (or extrapolated from the query's side of a
-    jump). Mass: cubic Lagrange in 1/m (P = V (T_V − D)/(m g_s) is about ∝ 1/m). K:
-    linear. P/Φ is the ratio of the interpolated P (nearly independent of K at fixed V)
-    and Φ (linear in K at fixed V), far closer than interpolating the ratio. Throttles
+    The one branch-aware interpolation of the project (:mod:`eclimb.runtime.branch`), the
+    flights' too: each node around the query is first resolved at K (linear in K on the
+    maximum on the same stretch of path), then each contributes the maximum on the
+    query's stretch (its optimum, or across one jump its other maximum), in E and 1/m
+    (P = V (T_V − D)/(m g_s) is about ∝ 1/m). P/Φ is the ratio of the interpolated P
+    (nearly independent of K at fixed V) and Φ (linear in K at fixed V) where the nodes
+    used share the throttle vertex, far closer than interpolating the ratio. Throttles
     and the constraint flag are labels from the nearest node, never averaged.
     """
     check_table(table)
@@ -519,93 +496,38 @@ def lookup(table: xr.Dataset, E, m, K=0.0,
         if not (isinstance(name, str) and LAYOUT.get(name) == BRANCH_DIMS):
             raise OptionError(f"lookup: variables: {show_value(name)} is not a branch variable of the table; expected "
                               f"some of {', '.join(n for n, d in LAYOUT.items() if d == BRANCH_DIMS)}")
+    if method not in ("cubic", "linear"):
+        raise OptionError(f"lookup: method={show_value(method)}: expected 'cubic' or 'linear'")
     E, m, K = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (E, m, K)))
     shape = E.shape
     where = table.attrs.get("path", "<table>")
     for arg, q, axis, what, unit in (("E", E, "energy", "energies", "m"), ("m", m, "mass", "masses", "kg"),
                                      ("K", K, "K", "K", "kg/m3")):
         _check_query(arg, q, table[axis].values, what, unit, where)
-    names = list(dict.fromkeys(wanted + (["P", "Phi"] if "P_over_Phi" in wanted else [])))
-    E, m, K = E.ravel(), m.ravel(), K.ravel()
-    energy = table["energy"].values
-    u_axis = -1.0 / table["mass"].values  # increasing with mass
-    Ks = table["K"].values
-    arrays = {name: table[name].values for name in set(names) | set(LABELS)}
-    jE = table["jump_E"].values  # (jump, mass, K)
-    u = -1.0 / m
-    # Jump energies at the query's mass and K: linear between the columns that have them.
-    jm, wm = _bracket(u_axis, np.clip(u, u_axis[0], u_axis[-1]))
-    jk, wk = _bracket(Ks, np.clip(K, Ks[0], Ks[-1]))
-    n_jump = jE.shape[0]
-    if n_jump:
-        num = np.zeros((n_jump, E.size))
-        den = np.zeros((n_jump, E.size))
-        for dm in (0, 1):
-            for dk in (0, 1):
-                jj = np.minimum(jm + dm, u_axis.size - 1)
-                kk = np.minimum(jk + dk, Ks.size - 1)
-                w = (wm if dm else 1.0 - wm) * (wk if dk else 1.0 - wk)
-                e = jE[:, jj, kk]
-                has = np.isfinite(e)
-                num += np.where(has, e, 0.0) * w
-                den += has * w
-        with np.errstate(invalid="ignore", divide="ignore"):
-            Ebar_q = np.where(den >= 0.5, num / den, np.nan)
-        below_q = np.sum(Ebar_q <= E[None, :], axis=0)
-    else:
-        Ebar_q = np.zeros((0, E.size))
-        below_q = np.zeros(E.size, dtype=np.int64)
-    m_idx, m_w = _axis_weights(u_axis, u, cubic=True)
-    k_idx, k_w = _axis_weights(Ks, K, cubic=False)
-    # linear weights on the same mass columns, for where the cubic is not safe
-    m_lin = np.zeros(m_w.shape)
-    for a in range(m_idx.shape[0]):
-        m_lin[a] = np.where(m_idx[a] == jm, 1.0 - wm, 0.0) + np.where(m_idx[a] == jm + 1, wm, 0.0)
-    out = {name: np.zeros(E.size) for name in names}
-    wsum = {name: np.zeros(E.size) for name in names}
-    dropped = {name: np.zeros(E.size, dtype=bool) for name in names}
-    best_w = np.full(E.size, -np.inf)
-    one_vertex = np.ones(E.size, dtype=bool)  # every node used has the same throttle vertex
-    first_vertex = None
-    for b in range(k_idx.shape[0]):
-        cols = [_column_values(arrays, names, E, energy, m_idx[a], k_idx[b], Ebar_q, jE)
-                for a in range(m_idx.shape[0])]
-        # cubic in mass only where the columns agree on the vertex and the active constraint
-        labels = np.stack([c["_label"] for c in cols])
-        smooth = np.all(labels == labels[:1], axis=0)
-        for a, col in enumerate(cols):
-            w = np.where(smooth, m_w[a], m_lin[a]) * k_w[b]
-            first_vertex = col["_vertex"] if first_vertex is None else first_vertex
-            one_vertex &= (w == 0.0) | (col["_vertex"] == first_vertex)
-            nearest = np.abs(w) > best_w
-            best_w = np.where(nearest, np.abs(w), best_w)
-            for name in names:
-                if name in LABELS:  # labels come from the nearest column, never averaged
-                    out[name] = np.where(nearest, col[name], out[name])
-                else:
-                    has = (w != 0.0) & np.isfinite(col[name])
-                    out[name] = out[name] + np.where(has, w * col[name], 0.0)
-                    wsum[name] = wsum[name] + np.where(has, w, 0.0)
-                    dropped[name] |= (w != 0.0) & ~has
-    for name in names:
-        if name not in LABELS:
-            # a column without the query's maximum (another count of jumps below E, no
-            # second maximum there): the others, renormalised, rather than NaN
-            with np.errstate(invalid="ignore", divide="ignore"):
-                out[name] = np.where(dropped[name], np.where(wsum[name] != 0.0, out[name] / wsum[name], np.nan),
-                                     out[name])
+    names = list(dict.fromkeys(list(GUIDE_VARIABLES) + ["constraint"] + wanted))
+    raw = np.stack([table[n].values.astype(np.float64) for n in names])  # (var, branch, E, mass, K)
+    out = np.empty((len(names), E.size))
+    below = np.empty(E.size, dtype=np.int64)
+    one_vertex = np.empty(E.size, dtype=np.bool_)
+    lookup_points(raw, np.array([n in LABEL_VARIABLES for n in names]),
+                  np.ascontiguousarray(table["jump_E"].values, dtype=np.float64),
+                  table["energy"].values.astype(np.float64), (1.0 / table["mass"].values)[::-1].astype(np.float64),
+                  table["K"].values.astype(np.float64), np.ascontiguousarray(E.ravel()),
+                  np.ascontiguousarray(m.ravel()), np.ascontiguousarray(K.ravel()), method == "cubic", out, below,
+                  one_vertex)
+    got = dict(zip(names, out))
     if "P_over_Phi" in wanted:
         # where a throttle vertex changes among the nodes Phi jumps: interpolate the ratio
-        out["P_over_Phi"] = np.where(one_vertex, out["P"] / out["Phi"], out["P_over_Phi"])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            got["P_over_Phi"] = np.where(one_vertex, got["P"] / got["Phi"], got["P_over_Phi"])
     dims = ("point",) if len(shape) == 1 else tuple(f"dim_{i}" for i in range(len(shape)))
-    data = {name: (dims, out[name].reshape(shape), dict(table[name].attrs)) for name in wanted}
-    data["jumps_below"] = (dims, below_q.reshape(shape),
+    data = {name: (dims, got[name].reshape(shape), dict(table[name].attrs)) for name in wanted}
+    data["jumps_below"] = (dims, below.reshape(shape),
                            {"units": "1", "long_name": "jumps of the path below E at the query's mass and K"})
     coords = {"energy": (dims, E.reshape(shape), dict(table["energy"].attrs)),
               "mass": (dims, m.reshape(shape), dict(table["mass"].attrs)),
               "K": (dims, K.reshape(shape), dict(table["K"].attrs))}
     return xr.Dataset(data, coords=coords, attrs={"table": str(where)})
-
 
 
 def _check_query(arg: str, q: np.ndarray, axis: np.ndarray, what: str, unit: str, where: str) -> None:
@@ -627,88 +549,3 @@ def _check_query(arg: str, q: np.ndarray, axis: np.ndarray, what: str, unit: str
         only = " (the table's one node: it answers there only)" if axis.size == 1 else ""
         raise OptionError(f"lookup: {label(i)}={show_value(flat[i])}: outside the table's {what} "
                           f"{axis[0]:g}..{axis[-1]:g} {unit}{only} ({where})")
-
-def _column_values(arrays, names, E, energy, jj, kk, Ebar_q, jE):
-    """Values on column (jj, kk) of the maximum the query is on, interpolated in E.
-
-    A slot of the jump dimension is the same jump in every column. Only the jumps this
-    column has are counted, on both sides: those below the node, against those whose
-    energy at the query's mass and K (``Ebar_q``; the column's own where the query has
-    no such jump) lies below the query's energy.
-    """
-    n_e = energy.size
-    valid = arrays["valid"]
-    col_E = jE[:, jj, kk]  # (jump, N)
-    has = np.isfinite(col_E)
-    if jE.shape[0]:
-        ref = np.where(np.isfinite(Ebar_q), Ebar_q, col_E)
-        below_q = np.sum(has & (ref <= E[None, :]), axis=0)
-    else:
-        below_q = np.zeros(E.size, dtype=np.int64)
-
-    def node(idx):
-        """(idx, branch, ok) of the query's maximum at energy node idx: branch 0 where the
-        column has as many jumps below the node as the query below E, 1 where one more
-        or fewer (the other maximum), none otherwise."""
-        if jE.shape[0]:
-            below = np.sum(has & (col_E <= energy[idx][None, :]), axis=0)
-        else:
-            below = np.zeros(idx.shape, dtype=np.int64)
-        diff = np.abs(below - below_q)
-        b = np.where(diff == 1, 1, 0)
-        ok = (diff <= 1) & (valid[b, idx, jj, kk] > 0)
-        return idx, b, ok
-
-    def value(name, nd):
-        idx, b, ok = nd
-        return np.where(ok, arrays[name][b, idx, jj, kk].astype(np.float64), np.nan)
-
-    def label(nd):
-        """Vertex and active constraint at a node, as one number (NaN where missing)."""
-        return value("constraint", nd) * 4.0 + vertex(nd)
-
-    def vertex(nd):
-        return value("pi_a", nd) * 2.0 + value("pi_r", nd)
-
-    Eq = np.clip(E, energy[0], energy[-1])
-    i0, t = _bracket(energy, Eq)
-    i1 = np.minimum(i0 + 1, n_e - 1)
-    ip = np.maximum(i0 - 1, 0)
-    inx = np.minimum(i1 + 1, n_e - 1)
-    n0, n1, n_prev, n_next = node(i0), node(i1), node(ip), node(inx)
-    vert0, vert1 = vertex(n0), vertex(n1)
-    out = {"_label": np.where(t < 0.5, label(n0), label(n1)),
-           "_vertex": np.where((vert0 == vert1) | np.isnan(vert1), vert0, np.where(np.isnan(vert0), vert1, -1.0))}
-    quad = n_e >= 4
-    if quad:
-        idx4 = np.clip(i0 - 1, 0, n_e - 4)[None, :] + np.arange(4)[:, None]
-        w4 = _lagrange(Eq, energy[idx4])
-        n4 = [node(idx4[a]) for a in range(4)]
-        lab4 = np.stack([label(nd) for nd in n4])
-        smooth4 = np.all(lab4 == lab4[:1], axis=0)  # same vertex and constraint: no kink inside
-    de_prev = np.where(ip == i0, 1.0, energy[i0] - energy[ip])
-    de_next = np.where(inx == i1, 1.0, energy[inx] - energy[i1])
-    for name in names:
-        v0 = value(name, n0)
-        v1 = value(name, n1)
-        if name in LABELS:
-            out[name] = np.where(t < 0.5, np.where(np.isnan(v0), v1, v0), np.where(np.isnan(v1), v0, v1))
-            continue
-        lin = v0 + t * (v1 - v0)
-        # a missing end: extrapolate from the two nodes on the side that has the maximum
-        left = np.isnan(v1) & ~np.isnan(v0)
-        right = np.isnan(v0) & ~np.isnan(v1)
-        if left.any():
-            vp = value(name, n_prev)
-            slope = np.where(np.isnan(vp) | (ip == i0), 0.0, (v0 - vp) / de_prev)
-            lin = np.where(left, v0 + slope * (E - energy[i0]), lin)
-        if right.any():
-            vn = value(name, n_next)
-            slope = np.where(np.isnan(vn) | (inx == i1), 0.0, (vn - v1) / de_next)
-            lin = np.where(right, v1 + slope * (E - energy[i1]), lin)
-        if quad:
-            v4 = np.stack([value(name, nd) for nd in n4])
-            full = np.all(np.isfinite(v4), axis=0) & smooth4
-            lin = np.where(full, np.sum(w4 * np.where(full, v4, 0.0), axis=0), lin)
-        out[name] = lin
-    return out

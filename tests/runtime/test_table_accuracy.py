@@ -149,3 +149,39 @@ def test_branch_is_right_inside_jump_cells(name):
     print(f"\n{name}: right branch at {right.sum()} of {E.size} points inside jump cells; "
           f"worst V* error there {100 * np.max(to_best / best):.2f} %")
     assert right.all()
+
+
+@pytest.mark.parametrize("name", ["f4", "ssto"])
+def test_linear_lookup_is_what_a_flight_reads(name):
+    """lookup(method="linear") and a flight's guidance are one implementation
+    (eclimb.runtime.branch): at random points, K off its nodes included, the same h*, P,
+    Φ, fuel flow and throttles as guide_at on the table resolved at that K, bit for bit,
+    and NaN exactly where guide_at finds no node on the query's maximum."""
+    from eclimb.runtime.guide import resolve_guide
+    from eclimb.runtime.guidance import guide_at
+
+    table = eclimb.open_table(name)
+    rng = np.random.default_rng(11)
+    e, M, Kg = table.energy.values, table.mass.values, table.K.values
+    n = 120
+    E = rng.uniform(e[0], e[-1], n)
+    m = rng.uniform(M[0], M[-1], n)
+    K = rng.choice([Kg[0], 0.37 * Kg[0] + 0.63 * Kg[-1], Kg[-1]], n)
+    names = ("h", "P", "Phi", "fuel_flow", "pi_a", "pi_r")
+    look = eclimb.lookup(table, E, m, K, variables=names, method="linear")
+    gd = np.zeros(9)
+    guides = {k: resolve_guide(table, float(k), None, "track") for k in np.unique(K)}
+    compared = 0
+    for i in range(n):
+        got = np.array([float(look[v][i]) for v in names])
+        if not guide_at(guides[K[i]], E[i], m[i], 0, gd):
+            assert np.all(np.isnan(got)), i
+            continue
+        np.testing.assert_array_equal(got, gd[[0, 2, 3, 4, 5, 6]], err_msg=f"point {i}")
+        compared += 1
+    assert compared > 0.9 * n
+
+
+def test_lookup_refuses_an_unknown_method():
+    with pytest.raises(eclimb.OptionError, match=r"^lookup: method='spline': expected 'cubic' or 'linear'$"):
+        eclimb.lookup(eclimb.open_table("f4"), 5000.0, 18000.0, 0.0, method="spline")
