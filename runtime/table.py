@@ -1,13 +1,11 @@
 """Energy-state tables: open and check a netCDF table, and look the guidance up in it.
 
-The lookup is branch-aware: it never averages across a jump. At a query (E, m, K) it
-counts the jumps below E at that mass and K (jump energies interpolated between the
-neighbouring columns); on each neighbouring grid column and energy node it then takes
-the maximum that belongs to the same stretch of the path (branch 0 where the column
-has the same number of jumps below the node, branch 1, the other maximum, where it has
-one more or one fewer), and interpolates linearly between those. Where that maximum
-does not exist at a node (it has ceased to exist inside a jump cell), the two nodes on
-the query's own side of the jump are extrapolated instead.
+The lookup is branch-aware: it never averages across a jump. It runs the kernels of
+:mod:`eclimb.runtime.branch`, the flights' own: at a query (E, m, K) it compares the
+jumps below E at that mass and K with those below each node around it, and takes at each
+node the maximum that belongs to the query's stretch of path (its optimum, or across one
+jump its other maximum); with ``method="linear"`` it is then the bilinear guidance a
+flight reads, by default cubic where the nodes allow (:func:`lookup`).
 
 Every entry point that takes a table (:func:`open_table`, :func:`lookup`, and through
 :func:`check_table` the flights, the sizing closure and the transition arcs) checks it
