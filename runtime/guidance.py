@@ -27,7 +27,7 @@ from .constants import G_STANDARD
 from .earth import energy_height_s, gravity_s
 from .eom import forces_s
 from .integrator import _rk4, alpha_warm, land_on_energy
-from .jit import jit, kernel
+from .jit import inline_kernel, jit, kernel
 
 #: Variables of :attr:`Guide.values`, in order.
 GUIDE_VARIABLES = ("h", "P", "Phi", "fuel_flow", "pi_a", "pi_r", "valid")
@@ -159,7 +159,7 @@ def _node_slots(g, i, j):
     return exist, below
 
 
-@kernel
+@inline_kernel
 def node_branch(g, ii, jj, q_exist, q_below):
     """Which stored maximum of node (energy ii, mass jj) is the query's, given the query's
     jump masks (:func:`_query_slots`): 0 where node and query lie on the same side of

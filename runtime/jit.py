@@ -15,7 +15,7 @@ import os
 
 import numpy as np
 
-__all__ = ["JIT_ENABLED", "jit", "kernel", "flat_inputs"]
+__all__ = ["JIT_ENABLED", "jit", "kernel", "inline_kernel", "flat_inputs"]
 
 
 def _jit_wanted() -> bool:
@@ -57,12 +57,18 @@ if _numba is not None:
     except ImportError:  # pragma: no cover - numba's layout changed; keep reference counting
         pass
     kernel = _numba.njit(**_KERNEL_OPTIONS)
+    #: A kernel that numba inlines into each caller (``inline="always"``): for a small
+    #: helper that takes a Guide on the guidance's hottest path, which LLVM would call
+    #: with the NamedTuple copied rather than inline (guide_at took 0.45 µs instead of
+    #: 0.28 with its node test so called).
+    inline_kernel = _numba.njit(inline="always", **_KERNEL_OPTIONS)
 else:
     def jit(func):
         """Identity decorator: compilation is disabled by ``ECLIMB_NO_JIT``."""
         return func
 
     kernel = jit
+    inline_kernel = jit
 
 
 def flat_inputs(*values) -> tuple[tuple[int, ...], list[np.ndarray]]:
