@@ -72,7 +72,7 @@ def test_lookup_matches_direct_energy_state(name):
     direct = eclimb.energy_state(v, E, m, K, objective=table.attrs["objective"],
                                  flat_earth=table.attrs["earth_model"] == "flat",
                                  omega_gamma=table.attrs["omega_gamma"])
-    look = eclimb.lookup(table, E, m, K)
+    look = {name: da.values for name, da in eclimb.lookup(table, E, m, K).items()}  # arrays: counts print as numbers
     b0 = direct.sel(branch=0)
     ok = b0.valid.values & np.isfinite(look["V"])
     near_jump, same = _classify(table, E, m, K)
@@ -140,7 +140,7 @@ def test_branch_is_right_inside_jump_cells(name):
     direct = eclimb.energy_state(v, E, m, K, objective=table.attrs["objective"],
                                  flat_earth=table.attrs["earth_model"] == "flat",
                                  omega_gamma=table.attrs["omega_gamma"])
-    look = eclimb.lookup(table, E, m, K)
+    look = {name: da.values for name, da in eclimb.lookup(table, E, m, K).items()}
     best = direct.V.sel(branch=0).values
     other = direct.V.sel(branch=1).values
     to_best = np.abs(look["V"] - best)
