@@ -5,11 +5,12 @@ guide_at, bit for bit).
 This prints, per shipped table, how far each lies from the optimum computed directly
 (``eclimb.energy_state``) at random off-grid points (log-uniform in E, uniform in m and
 K, seed 2026): the largest relative error of V* and of P/Φ, the share of points with
-P/Φ within 0.1 %, and the share with the direct optimum's throttles. Points are those
-where both methods and the direct solve have an optimum, in grid cells whose corners share
-throttles and active constraint, with no jump of the cell's corner columns within one
-energy cell (the "smooth" points of ``tests/runtime/test_table_accuracy.py``, which
-also tests the branch choice near jumps).
+P/Φ within 0.1 %, the share with the direct optimum's throttles, and the lookup's time
+per point (all points in one call). Points are those where both methods and the direct
+solve have an optimum, in grid cells whose corners share throttles and active
+constraint, with no jump of the cell's corner columns within one energy cell (the
+"smooth" points of ``tests/runtime/test_table_accuracy.py``, which also tests the
+branch choice near jumps).
 
     python benchmarks/bench_guidance_accuracy.py [--points N] [--seed S]
 """
@@ -17,6 +18,7 @@ also tests the branch choice near jumps).
 from __future__ import annotations
 
 import argparse
+import time
 
 import numpy as np
 
@@ -54,7 +56,7 @@ def main(argv=None) -> None:
     ap.add_argument("--seed", type=int, default=2026)
     args = ap.parse_args(argv)
     print(f"{'table':6} {'method':16} {'points':>6} {'worst V*':>9} {'worst P/Phi':>12} "
-          f"{'P/Phi < 0.1 %':>14} {'throttles':>10}")
+          f"{'P/Phi < 0.1 %':>14} {'throttles':>10} {'per point':>12}")
     for name in ("f4", "ssto"):
         table = eclimb.open_table(name)
         vehicle = eclimb.load_vehicle(name)
@@ -67,8 +69,12 @@ def main(argv=None) -> None:
                                      flat_earth=table.attrs["earth_model"] == "flat",
                                      omega_gamma=table.attrs["omega_gamma"]).sel(branch=0)
         ways = {}
+        cost = {}
         for way, method in (("cubic", "cubic"), ("linear (flight)", "linear")):
+            eclimb.lookup(table, E[:2], m[:2], K[:2], method=method)  # compiled (or loaded) first
+            t0 = time.perf_counter()
             look = eclimb.lookup(table, E, m, K, method=method)
+            cost[way] = (time.perf_counter() - t0) / E.size
             ways[way] = np.stack([look[v].values for v in ("V", "P_over_Phi", "pi_a", "pi_r")])
         use = direct.valid.values & _smooth(table, E, m, K)
         for got in ways.values():
@@ -78,7 +84,7 @@ def main(argv=None) -> None:
             err_J = np.abs(J[use] / direct.P_over_Phi.values[use] - 1.0)
             same = (pa[use] == direct.pi_a.values[use]) & (pr[use] == direct.pi_r.values[use])
             print(f"{name:6} {way:16} {use.sum():6d} {100 * err_V.max():8.3f}% {100 * err_J.max():11.3f}% "
-                  f"{100 * np.mean(err_J < 1e-3):13.1f}% {100 * same.mean():9.1f}%")
+                  f"{100 * np.mean(err_J < 1e-3):13.1f}% {100 * same.mean():9.1f}% {1e6 * cost[way]:9.1f} us")
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ Guidance costs (target: within 10 %).
 Prints, for the F-4 standard mission and the ssto default ascent (preloaded Missions):
 the first call of each way (the first by name opens the table and resolves it; the first
 with the opened Dataset prepares its own), then the median of ``--repeat`` calls of each,
+and the time a flight at a K not seen yet adds (the table resolved at that K),
 taken in rounds of one call of each way (each way first in turn), with a fresh Guidance
 per call (what every call cost before the cache) for comparison; "vs prepared" is the
 median over the rounds of the call's time over the prepared Guidance's (so that a change
@@ -39,6 +40,7 @@ def main(argv=None) -> None:
 
     import eclimb
     from eclimb.runtime import jit
+    from eclimb.runtime.guide import resolve_guide
 
     print(f"eclimb {eclimb.__version__}, numba {'on' if jit.JIT_ENABLED else 'OFF (plain Python)'}; load average "
           f"{os.getloadavg()[0]:.2f} before the run; median of {args.repeat} calls after the first [ms]")
@@ -65,6 +67,13 @@ def main(argv=None) -> None:
             verdict = "" if way in ("prepared", "fresh Guidance") else ("ok" if excess <= TARGET_EXCESS else "MISSED")
             print(f"{name:<8} {way:<16} {1e3 * first[way]:>9.2f} {1e3 * median[way]:>9.2f} {100 * excess:>+11.1f}% "
                   f"{verdict}")
+        # what a flight at a K not seen yet adds: the table resolved at it (resolve_guide)
+        Ks = table.K.values
+        new_K = [float(Ks[0] + (Ks[-1] - Ks[0]) * f) for f in np.linspace(0.05, 0.95, args.repeat)]
+        resolve_guide(table, new_K[0], None, "auto")
+        per_K = [_seconds(lambda: resolve_guide(table, k, None, "auto")) for k in new_K]
+        print(f"{name:<8} {'a new K':<16} {'':>9} {1e3 * float(np.median(per_K)):>9.2f}  (the table resolved at "
+              f"it, once per K)")
 
 
 if __name__ == "__main__":

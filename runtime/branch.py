@@ -1,21 +1,23 @@
 """Branch-aware interpolation of a table, the one implementation behind the flights'
-guidance and :func:`eclimb.lookup` (docs/method.md: Flying).
+guidance and :func:`eclimb.lookup` (docs/method.md: Flying a mission).
 
 Two stages, both compiled kernels:
 
 * **At a fuel-volume weight K** (:func:`resolve_node`): a node's value on each of its two
   stored maxima, interpolated linearly between the two K nodes around K on the maximum
   that lies on the same stretch of path (counted by the jumps below the node, with the
-  jump energies interpolated in K, :func:`jump_energy_k`); labels (throttles, active
+  jump energies interpolated in K, :func:`jump_energies_at_k`); labels (throttles, active
   constraint) from the nearer K node. :func:`~eclimb.runtime.guide.resolve_guide` runs it
   at every node, once per flight K; :func:`lookup_points` at the nodes around each query.
 * **Between the nodes** in E and 1/m: node by node, the maximum on the query's stretch of
   path (:func:`~eclimb.runtime.guidance.node_branch`), never across a jump. A flight's
-  :func:`~eclimb.runtime.guidance.guide_at` interpolates bilinearly; :func:`lookup_points`
-  bilinearly too with ``cubic=False`` (then it is the flight's guidance, variable for
-  variable), or by tensor Lagrange polynomials on the 4 x 4 nodes around the query where
-  all of them lie on the query's maximum with the same throttles and constraint (a
-  smooth stretch), bilinearly elsewhere.
+  :func:`~eclimb.runtime.guidance.guide_at` interpolates bilinearly on the nodes resolved
+  at its K; :func:`lookup_points` does the same with ``cubic=False`` (then it is the
+  flight's guidance, variable for variable). With ``cubic=True`` it interpolates on each
+  of the two K nodes around K and then linearly in K: cubic in E along each mass node's
+  column where its four nodes hold the query's maximum with one label (else linear,
+  extrapolated from the side that holds it), then cubic in 1/m across four columns that
+  agree (else linear) (:func:`_cubic_point`).
 """
 
 from __future__ import annotations
@@ -24,11 +26,11 @@ import math
 
 import numpy as np
 
-from .guidance import _PA, _PR, _VALID, Guide, _bits, _cell, _query_slots, node_branch
+from .guidance import _PA, _PR, _VALID, Guide, _bits, _cell, _query_slots, jump_between, node_branch
 from .jit import jit, kernel
 from .schema import LABELS
 
-__all__ = ["k_cell", "jump_energy_k", "resolve_node", "resolve_nodes", "lookup_points", "LABEL_VARIABLES"]
+__all__ = ["k_cell", "jump_energies_at_k", "resolve_node", "resolve_nodes", "lookup_points", "LABEL_VARIABLES"]
 
 #: Variables taken from a node as they are (the nearer K node, the heaviest-weighted
 #: node in E and m), never averaged: the schema's labels but ``valid``, which a node's
@@ -38,29 +40,24 @@ LABEL_VARIABLES = tuple(name for name in LABELS if name != "valid")
 _FLOAT_MAX = np.finfo(np.float64).max
 
 
-def k_cell(Ks: np.ndarray, K: float) -> tuple[int, int, float]:
+@kernel
+def k_cell(Ks, K):
     """The K nodes around K and the weight of the upper one: (ka, kb, wk), wk in [0, 1]
     (a table with one K node: (0, 0, 0.0))."""
-    if Ks.size == 1:
+    if Ks.shape[0] == 1:
         return 0, 0, 0.0
-    ka = int(np.clip(np.searchsorted(Ks, K, side="right") - 1, 0, Ks.size - 2))
+    ka, _ = _cell(Ks, K)
     kb = ka + 1
-    return ka, kb, float(np.clip((K - Ks[ka]) / (Ks[kb] - Ks[ka]), 0.0, 1.0))
+    return ka, kb, min(max((K - Ks[ka]) / (Ks[kb] - Ks[ka]), 0.0), 1.0)
 
 
 @kernel
-def jump_energy_k(a, b, wk):
-    """Ē between the K nodes' jump energies ``a`` and ``b`` (NaN: none) at weight wk on b:
-    linear where both have the jump, else the nearer node's. [m]"""
-    fa = not math.isnan(a)
-    fb = not math.isnan(b)
-    if fa and fb:
-        return a + (b - a) * wk
-    if fa and wk < 0.5:
-        return a
-    if fb and wk >= 0.5:
-        return b
-    return math.nan
+def jump_energies_at_k(jE, ka, kb, wk, out):
+    """Every jump's Ē at K (:func:`~eclimb.runtime.guidance.jump_between` of the two K
+    nodes), ``jE`` (n_s, n_m, n_k) into ``out`` (n_s, n_m). [m]"""
+    for s in range(jE.shape[0]):
+        for j in range(jE.shape[1]):
+            out[s, j] = jump_between(jE[s, j, ka], jE[s, j, kb], wk)
 
 
 @kernel
@@ -89,7 +86,7 @@ def resolve_node(raw, is_label, jE, energy, i, j, ka, kb, wk, out, oi, oj):
     n_var = raw.shape[0]
     target = 0  # jumps at K at or below the node's energy
     for s in range(jE.shape[0]):
-        e = jump_energy_k(jE[s, j, ka], jE[s, j, kb], wk)
+        e = jump_between(jE[s, j, ka], jE[s, j, kb], wk)
         if not math.isnan(e) and e <= energy[i]:
             target += 1
     for b in range(2):
@@ -178,10 +175,7 @@ def _cubic_point(st, is_label, E, q, ia, jb, we, wm, q_exist, q_below, col, col_
     n_var = st.values.shape[0]
     se = st.energy.shape[0]
     sm = st.inv_mass.shape[0]
-    n_lab = 0
-    for v in range(n_var):
-        if is_label[v]:
-            n_lab += 1
+    n_lab = col_label.shape[0]
     if se == 4:
         for a in range(se):
             wE[a] = _lagrange_s(E, st.energy, se, a)
@@ -191,7 +185,7 @@ def _cubic_point(st, is_label, E, q, ia, jb, we, wm, q_exist, q_below, col, col_
         col_ok[b] = False
         for v in range(n_var):
             col[v, b] = math.nan
-        for k in range(3):
+        for k in range(col_label.shape[0]):
             col_label[k, b] = math.nan
         br_a = node_branch(st, ia, b, q_exist, q_below)
         br_b = node_branch(st, ia + 1, b, q_exist, q_below)
@@ -324,7 +318,11 @@ def lookup_points(raw, is_label, jE, energy, inv_mass, Ks, E, m, K, cubic, out, 
     acc = np.empty(n_var)
     col = np.empty((n_var, sm))  # the cubic's columns: each mass node's value at E
     col_ok = np.empty(sm, np.bool_)
-    col_label = np.empty((3, sm))  # (pi_a, pi_r, constraint or NaN) of each column at E
+    n_lab = 0
+    for v in range(n_var):
+        if is_label[v]:
+            n_lab += 1
+    col_label = np.empty((n_lab, sm))  # the labels (LABEL_VARIABLES) of each column at E
     st_jK = np.empty((n_s, sm))  # the cubic's: the jumps of the K node being interpolated on
     st_k = Guide(st_energy, st_inv, st_values, st_jK, st.jump_kind, st.pairs)
     per_k = np.empty((n_var, 2))  # the cubic's result on each K node
@@ -334,11 +332,7 @@ def lookup_points(raw, is_label, jE, energy, inv_mass, Ks, E, m, K, cubic, out, 
             out[v, p] = math.nan
         below[p] = 0
         one_vertex[p] = False
-        ka, kb, wk = 0, 0, 0.0
-        if Ks.shape[0] > 1:
-            ka, _ = _cell(Ks, K[p])
-            kb = ka + 1
-            wk = min(max((K[p] - Ks[ka]) / (Ks[kb] - Ks[ka]), 0.0), 1.0)
+        ka, kb, wk = k_cell(Ks, K[p])
         i, _ = _cell(energy, E[p])
         i0 = min(max(i - 1, 0), n_e - se) if se > 2 else i
         q = 1.0 / m[p]
@@ -352,7 +346,7 @@ def lookup_points(raw, is_label, jE, energy, inv_mass, Ks, E, m, K, cubic, out, 
             jt = n_m - 1 - (j0 + b)  # the table's mass index
             st_inv[b] = inv_mass[j0 + b]
             for s in range(n_s):
-                st_jE[s, b] = jump_energy_k(jE[s, jt, ka], jE[s, jt, kb], wk)
+                st_jE[s, b] = jump_between(jE[s, jt, ka], jE[s, jt, kb], wk)
             if not cubic:
                 for a in range(se):
                     resolve_node(raw, is_label, jE, energy, i0 + a, jt, ka, kb, wk, st_values, a, b)

@@ -114,11 +114,12 @@ def _cell(axis, x):
     return i, False
 
 
-@kernel
-def _jump_energy(g, s, j, w):
-    """Ē of slot s between mass nodes j and j+1 (weight w on j+1, linear in 1/m); NaN if none."""
-    a = g.jump_E[s, j]
-    b = g.jump_E[s, j + 1]
+@inline_kernel
+def jump_between(a, b, w):
+    """Ē between two nodes' jump energies ``a`` and ``b`` (NaN: none there), weight w on
+    b: linear where both have the jump, else the nearer node's (NaN if that has none).
+    The one rule across masses (:func:`_jump_energy`) and across K
+    (:mod:`eclimb.runtime.branch`). [m]"""
     if math.isnan(a) and math.isnan(b):
         return math.nan
     if math.isnan(a):
@@ -126,6 +127,12 @@ def _jump_energy(g, s, j, w):
     if math.isnan(b):
         return a if w < 0.5 else math.nan
     return a + (b - a) * w
+
+
+@kernel
+def _jump_energy(g, s, j, w):
+    """Ē of slot s between mass nodes j and j+1 (weight w on j+1, linear in 1/m); NaN if none."""
+    return jump_between(g.jump_E[s, j], g.jump_E[s, j + 1], w)
 
 
 @kernel

@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from .atmosphere import Atmosphere
-from .branch import LABEL_VARIABLES, k_cell, resolve_nodes
+from .branch import LABEL_VARIABLES, jump_energies_at_k, k_cell, resolve_nodes
 from .errors import MissionError, OptionError, TableError, show_value
 from .file_hash import table_sha256
 from .guidance import GUIDE_VARIABLES, Guide
@@ -65,18 +65,17 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
     Ks = table["K"].values
     energy = table["energy"].values.astype(np.float64)
     masses = table["mass"].values
-    ka, kb, wk = k_cell(Ks, K)
+    ka, kb, wk = k_cell(Ks.astype(np.float64), float(K))
     near = kb if wk >= 0.5 else ka
-    jE = table["jump_E"].values  # (slot, mass, K)
-    a, b = jE[:, :, ka], jE[:, :, kb]
-    Ebar = np.where(np.isfinite(a) & np.isfinite(b), a + (b - a) * wk,
-                    np.where(np.isfinite(a) & (wk < 0.5), a, np.where(np.isfinite(b) & (wk >= 0.5), b, np.nan)))
+    jE = np.ascontiguousarray(table["jump_E"].values, dtype=np.float64)  # (slot, mass, K)
+    Ebar = np.empty(jE.shape[:2])
+    jump_energies_at_k(jE, ka, kb, wk, Ebar)
     # the two K nodes only (one where K is a node of a one-K table)
     ks = [ka] if ka == kb else [ka, kb]
     raw = np.stack([table[n].values[..., ks].astype(np.float64) for n in names])  # (var, branch, E, mass, k)
     values = np.empty((len(names), 2, energy.size, masses.size))
-    resolve_nodes(raw, np.array([n in LABEL_VARIABLES for n in names]), np.ascontiguousarray(jE[:, :, ks], np.float64),
-                  energy, 0, len(ks) - 1, wk, values)
+    resolve_nodes(raw, np.array([n in LABEL_VARIABLES for n in names]), np.ascontiguousarray(jE[:, :, ks]), energy, 0,
+                  len(ks) - 1, wk, values)
     # the transition of each jump, from the nearer K node
     n_slot = jE.shape[0]
     pairs = np.zeros((n_slot, masses.size, 6))
