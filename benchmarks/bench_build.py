@@ -67,12 +67,15 @@ def peak_memory_mb() -> tuple[float, float]:
 
 
 def transition_stage(table: xr.Dataset) -> dict:
-    """Fly the transition stage of a built table again, serially, from the table itself:
-    every mass's jumps with every (n1, n2) pair (:func:`~eclimb.pipeline.build.mass_transitions`,
-    as the build runs it). Counts the arc integrations (``fly_arcs`` lanes) and their RK4
-    steps. Returns the wall time, the transitions asked for and flown, and the counts."""
+    """Fly the transition stages of a built table again, serially, from the table itself:
+    the departure search of every mass's jumps with every (n1, n2) pair
+    (:func:`~eclimb.pipeline.build.mass_departures`, in the build's tasks) and the flights
+    on from them (:func:`~eclimb.pipeline.choice.flown_transitions`, in the build's own
+    process). Counts the departure search's arc integrations (``fly_arcs`` lanes) and their
+    RK4 steps. Returns both wall times, the transitions asked for and flown, and the counts."""
     from eclimb.pipeline import transitions
-    from eclimb.pipeline.build import mass_transitions, table_column_inputs
+    from eclimb.pipeline.build import mass_departures, table_column_inputs
+    from eclimb.pipeline.choice import flown_transitions
     from eclimb.pipeline.energy_state import make_problem
 
     v = eclimb.load_vehicle(table.attrs["vehicle"])
@@ -88,19 +91,22 @@ def transition_stage(table: xr.Dataset) -> dict:
         return arc
 
     energy, Ks = table.energy.values, table.K.values
-    seconds, asked, flown = 0.0, 0, 0
+    seconds, asked = 0.0, 0
     transitions.fly_arcs = counted
     try:
         for j, mass in enumerate(table.mass.values):
             vals, jumps = table_column_inputs(table, j)
             t0 = time.perf_counter()
-            trans = mass_transitions(pb, energy, vals, jumps, Ks, float(mass))
+            trans = mass_departures(pb, energy, vals, jumps, Ks, float(mass))
             seconds += time.perf_counter() - t0
-            asked += trans["status"].size
-            flown += int(np.sum(trans["status"] == 0))
+            asked += trans["transition_status"].size
     finally:
         transitions.fly_arcs = fly
-    return {"seconds": seconds, "transitions": asked, "ok": flown, **counts}
+    flown_transitions(table, vehicle=v)  # once for the numba caches' loading
+    t0 = time.perf_counter()
+    flown = flown_transitions(table, vehicle=v)
+    return {"seconds": seconds, "flown_seconds": time.perf_counter() - t0, "transitions": asked,
+            "ok": int(np.sum(flown["status"] == 0)), **counts}
 
 
 def main(argv=None) -> None:
@@ -136,10 +142,11 @@ def main(argv=None) -> None:
                       f"(this process), {child:.0f} MB (largest ended child)", flush=True)
             stage = transition_stage(runs["processes"][1])
             n = max(stage["transitions"], 1)
-            print(f"{name:<9} transition stage, flown again serially from the table: {stage['seconds']:.1f} s for "
-                  f"{stage['transitions']} transitions ({stage['ok']} flown to rejoin), "
-                  f"{1e3 * stage['seconds'] / n:.0f} ms per transition; {stage['integrations']} arc integrations "
-                  f"({stage['integrations'] / n:.0f} per transition), {stage['steps']} RK4 lane-steps", flush=True)
+            print(f"{name:<9} departure search, again serially from the table: {stage['seconds']:.1f} s for "
+                  f"{stage['transitions']} transitions, {1e3 * stage['seconds'] / n:.0f} ms per transition; "
+                  f"{stage['integrations']} arc integrations ({stage['integrations'] / n:.0f} per transition), "
+                  f"{stage['steps']} RK4 lane-steps; the flights on from the departures: "
+                  f"{stage['flown_seconds']:.2f} s ({stage['ok']} flown to the hand-over)", flush=True)
             same, why = _same_table(runs["processes"][1], runs["LocalCluster"][1])
             print(f"{name:<9} LocalCluster table equals the local (processes) table: "
                   f"{'yes' if same else 'NO (' + why + ')'}")

@@ -1,10 +1,11 @@
 """The trajectories of a table's transitions, flown again from the table.
 
-A table keeps each transition's end points (departure, V̄ at Ē, rejoin) and its costs,
-not its path. :func:`transition_arcs` flies the two arcs again with the build's own code
-(:func:`~eclimb.pipeline.transitions.fly_arc_paths`: the same kernel, a flight's RK4
-steps, every step's state kept), from the branch state the build departs from, and
-returns them; the end points and costs are the table's to rounding (tested).
+A table keeps each transition's end points (departure, Ē, hand-over to the tracking law)
+and its costs, not its path. :func:`transition_arcs` flies them again the way the build
+does (:func:`~eclimb.pipeline.choice.fly_window`: the runtime's flight, searches off,
+over the jump's stored window ``choice_E0``..``choice_E1``) and returns each
+transition's steps, from its departure to its hand-over; the end points and costs are
+the table's (tested).
 """
 
 from __future__ import annotations
@@ -12,21 +13,20 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from eclimb.runtime.earth import energy_height
+from eclimb.runtime.atmosphere import Atmosphere
 from eclimb.runtime.errors import OptionError, show_value
-from eclimb.runtime.integrator import ARC_RECORD
+from eclimb.runtime.guidance import DEPARTURE, R_E, R_GAMMA, R_H, R_M, R_N, R_PHASE, R_T, R_V
+from eclimb.runtime.guide import resolve_guide
 from eclimb.runtime.schema import TRANSITION_STATUS
 from eclimb.runtime.table_vehicle import checked_table_vehicle
 from eclimb.runtime.vehicle import Vehicle
 
-from .build import table_column_inputs
-from .energy_state import make_problem
-from .transitions import ARC_STATUS, _lane_interp, _side_nodes, fly_arc_paths, node_branch_state
+from .choice import fly_window, pair_guide, transition_span, window_params
 
 __all__ = ["transition_arcs"]
 
-#: Columns of an arc's record kept: t, h, V, γ, m (runtime.integrator.ARC_RECORD).
-_REC = [ARC_RECORD.index(name) for name in ("t", "h", "V", "gamma", "m")]
+#: Columns of a flight's record kept: t, h, V, γ, m, E, the load factor.
+_REC = {"t": R_T, "h": R_H, "V": R_V, "gamma": R_GAMMA, "m": R_M, "E": R_E, "n": R_N}
 
 
 def _node(table: xr.Dataset, axis: str, value: float) -> int:
@@ -39,7 +39,7 @@ def _node(table: xr.Dataset, axis: str, value: float) -> int:
 
 
 def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pairs=None, *,
-                    vehicle: Vehicle | str | None = None, max_steps: int = 2000) -> xr.Dataset:
+                    vehicle: Vehicle | str | None = None) -> xr.Dataset:
     """Fly again the transitions a table stores at one jump, keeping their trajectories.
 
     Parameters
@@ -56,17 +56,17 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
     vehicle : Vehicle, str or path, optional
         The table's vehicle (default: the one it is flown with,
         :func:`~eclimb.runtime.table_vehicle.table_vehicle`); its sha256 must be the table's.
-    max_steps : int, optional
-        Steps of 1 s allowed per arc.
 
     Returns
     -------
     xarray.Dataset
-        Over ``(pair, step)``: ``t`` [s] from the departure, ``h``, ``V``, ``gamma``, ``m``,
-        ``E`` and ``arc`` (1 before Ē, 2 after, −1 after the pair's end; NaN states there);
-        over ``pair``: ``n1``, ``n2`` (as flown) and the table's ``V_bar``, ``depart_E``,
-        ``rejoin_E``, ``h_bar``, ``transition_time``, ``transition_fuel``. The jump's ``E_bar``,
-        ``kind`` and the column in the attributes.
+        Over ``(pair, step)``, one row per step from the departure to the hand-over:
+        ``t`` [s] from the departure, ``h``, ``V``, ``gamma``, ``m``, ``E``, the load
+        factor ``n`` and ``arc`` (1 on n1 from the departure through Ē, 2 on the rejoin
+        arc, −1 after the pair's end; NaN states there); over ``pair``: ``n1``, ``n2`` (as
+        flown) and the table's ``V_bar``, ``depart_E``, ``h_bar``, ``rejoin_E``,
+        ``transition_time``, ``transition_fuel``. The jump's ``E_bar``, ``kind``, the column
+        and the window flown (``choice_E0``, ``choice_E1``) in the attributes.
 
     Raises
     ------
@@ -107,60 +107,44 @@ def transition_arcs(table: xr.Dataset, mass: float, K: float, jump: int = 0, pai
                                   f"({TRANSITION_STATUS[status]})")
             index.append((int(a[0]), int(b[0])))
 
-    flat = table.attrs["earth_model"] == "flat"
-    pb = make_problem(vehicle, objective=table.attrs["objective"], omega_gamma=float(table.attrs["omega_gamma"]),
-                      flat_earth=flat)
-    energy = table.energy.values
-    vals, _ = table_column_inputs(table, j)
-    L = len(index)
-    lanes = np.arange(L)
-    column = {name: np.repeat(v[:, k, :][None], L, axis=0) for name, v in vals.items()}  # (lane, energy, branch)
-    E_bar = np.full(L, float(c.jump_E))
-    before = _side_nodes(energy, column, E_bar, before=True)
-    after = _side_nodes(energy, column, E_bar, before=False)
-
     def pick(name):
         return np.array([float(c[name][a, b]) for a, b in index])
 
-    n1, n2, E_d = pick("transition_n1"), pick("transition_n2"), pick("depart_E")
-    h, V, gamma, m, pa1, pr1 = node_branch_state(pb, energy, before, np.full(L, float(table.mass[j])))(E_d, lanes)
-    # arc 1 up to Ē; arc 2 with the joined branch's throttles until γ crosses its path angle
-    pa2 = np.round(_lane_interp((energy, after["pi_a"]), lanes, E_bar * (1 + 1e-9)))
-    pr2 = np.round(_lane_interp((energy, after["pi_r"]), lanes, E_bar * (1 + 1e-9)))
-    r1, path1, k1 = fly_arc_paths(pb, h, V, gamma, m, n1, pa1, pr1, stop_E=E_bar, max_steps=max_steps)
-    r2, path2, k2 = fly_arc_paths(pb, r1.h, r1.V, r1.gamma, r1.m, n2, pa2, pr2, stop_gamma=(energy, after["gamma"]),
-                                  max_steps=max_steps)
-    for arc, r in ((1, r1), (2, r2)):
-        if np.any(r.status == ARC_STATUS.index("time_limit")):
-            raise OptionError(f"arc {arc} did not end within max_steps={max_steps}")
-        if np.any(r.status != 0):
-            raise OptionError(f"arc {arc} stopped short (status {r.status.tolist()}): not the table's transition")
-    # each pair's rows (t, arc, h, V, γ, m): arc 1's, then arc 2's after its start (arc 1's
-    # end, at Ē), its time running on from there
+    E0, E1 = float(c.choice_E0), float(c.choice_E1)
+    p = window_params(table, float(table.K[k]))
+    track = resolve_guide(table, float(table.K[k]), None, "track")
+    atm = Atmosphere.us76()
     rows = []
-    for i in lanes:
-        one = path1[i, :k1[i]][:, _REC]
-        two = path2[i, 1:k2[i]][:, _REC]
-        two[:, 0] += r1.t[i]
-        steps = np.concatenate([one, two])
-        arc = np.r_[np.ones(len(one)), np.full(len(two), 2.0)]
-        rows.append(np.c_[steps[:, :1], arc, steps[:, 1:]])
-    n_step = max(len(r) for r in rows) if rows else 0
-    data = np.full((6, L, n_step), np.nan)
+    for a, b in index:
+        rec, _ = fly_window(pair_guide(track, table, k, slot, a, b), vehicle, atm, p, E0, E1, float(table.mass[j]))
+        d, _, hand = transition_span(rec, slot)
+        span = rec[d:hand + 1]
+        steps = {name: span[:, col] for name, col in _REC.items()}
+        steps["t"] = steps["t"] - span[0, R_T]
+        steps["arc"] = np.where(span[:, R_PHASE] == DEPARTURE, 1, 2)
+        steps["arc"][-1] = steps["arc"][-2]  # the hand-over's row ends the rejoin arc
+        rows.append(steps)
+    L = len(index)
+    n_step = max(len(r["t"]) for r in rows) if rows else 0
+    data = {name: np.full((L, n_step), np.nan) for name in _REC}
+    arc_code = np.full((L, n_step), -1, dtype=np.int8)
     for lane, r in enumerate(rows):
-        data[:, lane, :len(r)] = r.T
-    arc_code = np.where(np.isfinite(data[1]), data[1], -1).astype(np.int8)
-    E = energy_height(data[2], data[3], flat_earth=flat)
+        for name in _REC:
+            data[name][lane, :len(r["t"])] = r[name]
+        arc_code[lane, :len(r["t"])] = r["arc"]
     dims = ("pair", "step")
     out = xr.Dataset(
-        {"t": (dims, data[0], {"units": "s", "long_name": "time from the departure"}),
-         "arc": (dims, arc_code, {"long_name": "arc: 1 at n1 up to E bar, 2 at n2 to the rejoin, -1 after the end"}),
-         "h": (dims, data[2], {"units": "m"}), "V": (dims, data[3], {"units": "m s-1"}),
-         "gamma": (dims, data[4], {"units": "rad"}), "m": (dims, data[5], {"units": "kg"}),
-         "E": (dims, E, {"units": "m", "long_name": "energy height"}),
-         "n1": ("pair", n1), "n2": ("pair", n2)},
+        {"t": (dims, data["t"], {"units": "s", "long_name": "time from the departure"}),
+         "arc": (dims, arc_code, {"long_name": "arc: 1 at n1 from the departure through E bar, 2 the rejoin arc, "
+                                               "-1 after the end"}),
+         "h": (dims, data["h"], {"units": "m"}), "V": (dims, data["V"], {"units": "m s-1"}),
+         "gamma": (dims, data["gamma"], {"units": "rad"}), "m": (dims, data["m"], {"units": "kg"}),
+         "E": (dims, data["E"], {"units": "m", "long_name": "energy height"}),
+         "n": (dims, data["n"], {"units": "1", "long_name": "load factor (L + T_gamma)/(m g) flown"}),
+         "n1": ("pair", pick("transition_n1")), "n2": ("pair", pick("transition_n2"))},
         attrs={"E_bar": float(c.jump_E), "kind": {1: "dive", 2: "climb"}.get(int(c.jump_kind), "?"),
-               "mass": float(table.mass[j]), "K": float(table.K[k]), "jump": int(jump)})
-    for name in ("V_bar", "depart_E", "rejoin_E", "h_bar", "transition_time", "transition_fuel"):
+               "mass": float(table.mass[j]), "K": float(table.K[k]), "jump": int(jump), "choice_E0": E0,
+               "choice_E1": E1})
+    for name in ("V_bar", "depart_E", "h_bar", "rejoin_E", "transition_time", "transition_fuel"):
         out[name] = ("pair", pick(name), dict(table[name].attrs))
     return out

@@ -26,9 +26,9 @@ import xarray as xr
 from eclimb.runtime.atmosphere import Atmosphere
 from eclimb.runtime.atomic import atomic_write, remove_stale_temporaries, temporary_name_pattern
 from eclimb.runtime.earth import coriolis_omega_gamma
-from eclimb.runtime.schema import (BRANCH_DIMS, BRANCH_VARIABLES, CHOICE_VARIABLES, CONSTRAINTS, FLOWN_AXES, JUMP_DIMS,
-                                   JUMP_KINDS, JUMP_VARIABLES, TABLE_FORMAT, TRANSITION_DIMS, TRANSITION_STATUS,
-                                   TRANSITION_VARIABLES, flag_attrs)
+from eclimb.runtime.schema import (BRANCH_DIMS, BRANCH_VARIABLES, CHOICE_VARIABLES, CONSTRAINTS, DEPARTURE_VARIABLES,
+                                   FLOWN_AXES, FLOWN_VARIABLES, JUMP_DIMS, JUMP_KINDS, JUMP_VARIABLES, TABLE_FORMAT,
+                                   TRANSITION_DIMS, TRANSITION_STATUS, flag_attrs)
 from eclimb.runtime.table import table_encoding
 from eclimb.runtime.vehicle import Vehicle, load_vehicle
 
@@ -45,15 +45,11 @@ from .energy_state import (
 from .grids import GENERIC_DEFAULTS, VEHICLE_DEFAULTS, grid_from_spec, grid_size, parse_grid
 from .jumps import Jumps, align_jump_slots, find_jump_cells, refine_jumps
 from .progress import ProgressBar
-from .transitions import DIVE_N1, DIVE_N2, column_transitions
+from .transitions import DIVE_N1, DIVE_N2, column_departures
 from eclimb.runtime.errors import OptionError
 
 __all__ = ["build_table", "write_table", "reachable_energy", "default_build", "check_table_path",
            "check_table_size"]
-
-#: Table variable -> key of :func:`~eclimb.pipeline.transitions.column_transitions`' result.
-_TRANSITION_KEYS = {"transition_n1": "n1", "transition_n2": "n2", "transition_q_peak": "q_peak",
-                    "transition_alpha_peak": "alpha_peak", "transition_n_low": "n_low", "transition_n_high": "n_high"}
 
 
 def default_build(vehicle: Vehicle) -> dict:
@@ -91,11 +87,11 @@ def _mass_column(pb: Problem, energy: np.ndarray, mass: float, Ks: np.ndarray, s
     h = np.where(valid, vals["h"].transpose(0, 2, 1), np.nan)
     col, cell = find_jump_cells(h, valid)
     jumps = refine_jumps(pb, energy, col, cell, np.full(Ks.size, mass), Ks, vals["V"].transpose(0, 2, 1), settings)
-    return vals, jumps, mass_transitions(pb, energy, vals, jumps, Ks, mass)
+    return vals, jumps, mass_departures(pb, energy, vals, jumps, Ks, mass)
 
 
 def table_column_inputs(table: xr.Dataset, j: int) -> tuple[dict, Jumps]:
-    """One mass of a built table as :func:`mass_transitions` takes it: the branch
+    """One mass of a built table as :func:`mass_departures` takes it: the branch
     variables ``(n_e, nK, 2)`` and the mass's jumps (``column`` indexes K)."""
     c = table.isel(mass=j)
     vals = {k: c[k].transpose("energy", "K", "branch").values for k in BRANCH_VARIABLES}
@@ -107,9 +103,9 @@ def table_column_inputs(table: xr.Dataset, j: int) -> tuple[dict, Jumps]:
                        f["P_over_Phi2"], f["kind"], f["constraint1"], f["constraint2"])
 
 
-def mass_transitions(pb: Problem, energy: np.ndarray, vals: dict, jumps: Jumps, Ks: np.ndarray, mass: float,
-                     dt: float = 1.0) -> dict:
-    """Every jump of one mass flown with every (n1, n2) pair, all its K columns at once.
+def mass_departures(pb: Problem, energy: np.ndarray, vals: dict, jumps: Jumps, Ks: np.ndarray, mass: float,
+                    dt: float = 1.0) -> dict:
+    """The departure of every jump of one mass for every (n1, n2) pair, all its K columns at once.
 
     Parameters
     ----------
@@ -130,7 +126,7 @@ def mass_transitions(pb: Problem, energy: np.ndarray, vals: dict, jumps: Jumps, 
     Returns
     -------
     dict
-        :func:`~eclimb.pipeline.transitions.column_transitions`' arrays, in the order of ``jumps``.
+        :func:`~eclimb.pipeline.transitions.column_departures`' arrays, in the order of ``jumps``.
     """
     order = np.lexsort((jumps.E, jumps.column))
     k_of = jumps.column[order]
@@ -140,7 +136,7 @@ def mass_transitions(pb: Problem, energy: np.ndarray, vals: dict, jumps: Jumps, 
     jdict = {"E": E_sorted, "V1": jumps.V1[order], "V2": jumps.V2[order], "gamma1": jumps.gamma1[order],
              "gamma2": jumps.gamma2[order], "kind": jumps.kind[order], "h1": jumps.h1[order], "h2": jumps.h2[order],
              "E_prev": E_prev}
-    trans = column_transitions(pb, energy, per_jump, jdict, Ks[k_of], np.full(k_of.size, mass), dt=dt)
+    trans = column_departures(pb, energy, per_jump, jdict, Ks[k_of], np.full(k_of.size, mass), dt=dt)
     # back to the order of `jumps`
     inverse = np.empty_like(order)
     inverse[order] = np.arange(order.size)
@@ -481,17 +477,25 @@ def build_table(vehicle: Vehicle | str, *, objective: str | None = None, energy=
               "mass": m_text, "K": K_text, "quick": bool(quick), "earth": earth, "settings": s,
               "atmosphere": "US 1976 (ussa1976), 25 m grid to 150 km"}
     ds = _assemble(v, objective, earth, energies, masses, Ks, results, config)
-    return _add_transition_choice(ds, v)
+    return _add_flown_transitions(ds, v)
 
 
-def _add_transition_choice(ds: xr.Dataset, vehicle: Vehicle) -> xr.Dataset:
-    """Each jump flown through by the runtime both ways, with the vehicle being built: the
-    lookup of transitions="auto"."""
-    from .choice import transition_choice  # imports the flight runtime (numba): on this path only
+def _add_flown_transitions(ds: xr.Dataset, vehicle: Vehicle) -> xr.Dataset:
+    """Each departure flown on by the runtime's own flight, and each jump tracked straight
+    through, with the vehicle being built (:func:`~eclimb.pipeline.choice.flown_transitions`):
+    the transitions' rejoins, costs and envelope, the best pair and the lookup of
+    ``transitions="auto"``."""
+    from .choice import flown_transitions  # imports the flight runtime (numba): on this path only
 
-    choice = transition_choice(ds, vehicle=vehicle)
+    flown = flown_transitions(ds, vehicle=vehicle)
+    ds["transition_status"].values[...] = flown["status"]
+    for name, (units, long_name) in FLOWN_VARIABLES.items():
+        ds[name] = (TRANSITION_DIMS, flown[name], {"units": units, "long_name": long_name})
+    for name, what in (("best_n1", "first arc"), ("best_n2", "rejoin arc")):
+        ds[name] = (JUMP_DIMS, flown[name], {"units": "1", "long_name": f"load factor of the {what} of the best "
+                                                                      "transition (least choice_cost)"})
     for name, (units, long_name) in CHOICE_VARIABLES.items():
-        ds[name] = (JUMP_DIMS, choice[name], {"units": units, "long_name": long_name})
+        ds[name] = (JUMP_DIMS, flown[name], {"units": units, "long_name": long_name})
     return ds
 
 
@@ -520,7 +524,7 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
     jcon = np.zeros((2,) + jshape, dtype=np.int8)
     jcount = np.zeros((masses.size, Ks.size), dtype=np.int32)
     tshape = (n_slots, len(DIVE_N1), len(DIVE_N2), masses.size, Ks.size)
-    tdata = {name: np.full(tshape, np.nan) for name in TRANSITION_VARIABLES}
+    tdata = {name: np.full(tshape, np.nan) for name in DEPARTURE_VARIABLES}
     tstatus = np.full(tshape, -1, dtype=np.int8)
     for (j, k), (jumps, sel, trans) in picks.items():
         jcount[j, k] = sel.size
@@ -529,10 +533,9 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
                 jdata[name][slot, j, k] = getattr(jumps, field)[i]
             jkind[slot, j, k] = jumps.kind[i]
             jcon[:, slot, j, k] = jumps.constraint1[i], jumps.constraint2[i]
-            for name in TRANSITION_VARIABLES:
-                key = _TRANSITION_KEYS.get(name, name)
-                tdata[name][slot, :, :, j, k] = trans[key][i]
-            tstatus[slot, :, :, j, k] = trans["status"][i]
+            for name in DEPARTURE_VARIABLES:
+                tdata[name][slot, :, :, j, k] = trans[name][i]
+            tstatus[slot, :, :, j, k] = trans["transition_status"][i]
     dims, jdims, tdims = BRANCH_DIMS, JUMP_DIMS, TRANSITION_DIMS
     out = {}
     for name, (units, long_name) in BRANCH_VARIABLES.items():
@@ -548,23 +551,11 @@ def _assemble(v, objective, earth, energies, masses, Ks, results, config) -> xr.
                          "the constraint speed there)",
             **flag_attrs(CONSTRAINTS)})
     out["jump_count"] = (("mass", "K"), jcount, {"long_name": "number of jumps at this mass and K"})
-    for name, (units, long_name) in TRANSITION_VARIABLES.items():
+    for name, (units, long_name) in DEPARTURE_VARIABLES.items():
         out[name] = (tdims, tdata[name], {"units": units, "long_name": long_name})
     out["transition_status"] = (tdims, tstatus, {
         "long_name": "whether the transition was flown (0), or why not; -1: no jump in this slot",
         **flag_attrs(TRANSITION_STATUS)})
-    # the best pair of each jump by excess cost, among those flown
-    n_pairs = len(DIVE_N1) * len(DIVE_N2)
-    cost = np.where(tstatus == 0, tdata["excess_cost"], np.inf).reshape(n_slots, n_pairs, masses.size, Ks.size)
-    best = np.argmin(cost, axis=1) if n_slots else np.zeros(jshape, dtype=np.int64)
-    has = np.isfinite(np.min(cost, axis=1)) if n_slots else np.zeros(jshape, dtype=bool)
-    n1_flown = tdata["transition_n1"].reshape(n_slots, n_pairs, masses.size, Ks.size)
-    n2_flown = tdata["transition_n2"].reshape(n_slots, n_pairs, masses.size, Ks.size)
-    pick = lambda a: np.where(has, np.take_along_axis(a, best[:, None], axis=1)[:, 0], np.nan)  # noqa: E731
-    out["best_n1"] = (jdims, pick(n1_flown), {"units": "1", "long_name": "load factor of the first arc of the "
-                                                                         "cheapest transition (least excess cost)"})
-    out["best_n2"] = (jdims, pick(n2_flown), {"units": "1", "long_name": "load factor of the second arc of the "
-                                                                         "cheapest transition"})
     coords = {
         "branch": ("branch", np.array([0, 1], dtype=np.int8),
                    {"long_name": "maximum of the objective over V: 0 global, 1 second-best separated"}),

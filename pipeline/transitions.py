@@ -1,15 +1,16 @@
-"""Flying an altitude transition on the full equations (docs/method.md: Jumps, Transitions).
+"""The departures of a table's altitude transitions (docs/method.md: Jumps, Transitions).
 
-A transition replaces a jump of the energy-state path by two arcs of constant load
-factor, flown with Eq. 1 (ε1 = ε2 = 1): n1 from the departure energy E_d on the branch
-before the jump until E = Ē, then n2 until the branch after it can be rejoined. Many
-arcs (lanes) are flown by one compiled loop with a flight's own steps
-(:mod:`eclimb.runtime.integrator`): fixed-step RK4, α from ``L + T_γ = n m g`` at each
-step's start and held over the step. An arc stops at an event (an energy reached, or
-the branch's path angle crossed), landed on inside the last step by a partial step.
+A transition replaces a jump of the energy-state path by flying the first arc at a
+constant load factor n1 from a departure energy E_d on the branch before the jump,
+chosen so that the arc crosses Ē at the speed V̄ of Eq. 19. Many trial arcs (lanes) are
+flown by one compiled loop with a flight's own steps (:mod:`eclimb.runtime.integrator`):
+fixed-step RK4, α from ``L + T_γ = n m g`` at each step's start and held over the step,
+the crossing of Ē landed on inside the last step by a partial step. E_d is the root of
+``V(Ē; E_d) − V̄``: found by a scan of trial departures below Ē, all flown together,
+then Illinois iterations on the bracket.
 
-The departure energy is the root of ``V(Ē; E_d) − V̄``: found by a scan of trial
-departures below Ē, all flown together, then Illinois iterations on the bracket.
+The rest of each transition (the rejoin of the new branch, its costs and envelope) is
+flown by the runtime's own flight from that departure (:mod:`eclimb.pipeline.choice`).
 """
 
 from __future__ import annotations
@@ -21,14 +22,14 @@ import numpy as np
 
 from eclimb.runtime.constants import G_STANDARD
 from eclimb.runtime.guidance import Params
-from eclimb.runtime.integrator import ARC_COLUMNS, ARC_RECORD, ARC_STATUS, fly_arc_lanes
+from eclimb.runtime.integrator import ARC_COLUMNS, ARC_STATUS, fly_arc_lanes
 from eclimb.runtime.schema import TRANSITION_STATUS
 
 from .energy_state import Problem, _altitude
 from eclimb.runtime.errors import OptionError
 
-__all__ = ["ARC_STATUS", "TRANSITION_STATUS", "ArcResult", "arc_params", "column_transitions", "find_departure",
-           "fly_arc_paths", "fly_arcs", "node_branch_state"]
+__all__ = ["ARC_STATUS", "TRANSITION_STATUS", "ArcResult", "arc_params", "column_departures", "find_departure",
+           "fly_arcs", "node_branch_state"]
 
 
 class ArcResult(NamedTuple):
@@ -39,13 +40,7 @@ class ArcResult(NamedTuple):
     gamma: np.ndarray  #: [rad]
     m: np.ndarray  #: [kg]
     t: np.ndarray  #: time flown [s]
-    fuel: np.ndarray  #: fuel burned [kg]
-    volume: np.ndarray  #: fuel volume burned [m3]
     E: np.ndarray  #: energy height [m]
-    alpha_max: np.ndarray  #: largest |α| flown [rad]
-    q_max: np.ndarray  #: largest dynamic pressure flown [Pa]
-    n_low: np.ndarray  #: smallest load factor flown, (L + T_γ)/(m g) from the forces [1]
-    n_high: np.ndarray  #: largest load factor flown [1]
     status: np.ndarray  #: ARC_STATUS code
 
 
@@ -68,36 +63,9 @@ def arc_params(pb: Problem, dt: float) -> Params:
                   min_altitude=-1e300, max_mach=1e300, mass_min=0.0, t_max=math.inf, fly_transitions=False)
 
 
-def _fly(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, stop_E, stop_gamma, dt: float, t_max: float, n_rec: int):
-    """The lanes of :func:`fly_arcs` through the compiled kernel: (ArcResult, records
-    (L, n_rec, 10) of :data:`~eclimb.runtime.integrator.ARC_RECORD`, rows per lane)."""
-    if not (math.isfinite(dt) and dt > 0.0):
-        raise OptionError(f"dt={dt!r} s: expected a positive step")
-    L = np.shape(h)[0]
-    y0 = np.zeros((L, 7))
-    for q, x in enumerate((h, V, gamma, m)):
-        y0[:, q] = x
-    lane = [np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=np.float64), (L,))) for x in (n, pi_a, pi_r)]
-    target = np.full(L, np.nan) if stop_E is None else np.ascontiguousarray(stop_E, dtype=np.float64)
-    if stop_gamma is None:
-        g_E, g = np.empty(0), np.empty((L, 0))
-    else:
-        # copies: writable whatever was passed (a read-only view, as broadcast_to gives
-        # for an array of the lanes' shape, is another signature of the kernel to load)
-        g_E = np.array(stop_gamma[0], dtype=np.float64)
-        g = np.array(np.broadcast_to(stop_gamma[1], (L, g_E.size)), dtype=np.float64)
-    rec = np.empty((L if n_rec else 0, n_rec, len(ARC_RECORD)))
-    out = np.empty((L, len(ARC_COLUMNS)))
-    status = np.empty(L, dtype=np.int8)
-    rows = np.zeros(L, dtype=np.int64)
-    fly_arc_lanes(pb.model, pb.atmosphere, arc_params(pb, dt), float(t_max), y0, *lane, target, g_E, g, rec, out,
-                  status, rows)
-    return ArcResult(*(out[:, c].copy() for c in range(len(ARC_COLUMNS))), status), rec, rows
-
-
-def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_gamma=None, dt: float = 1.0,
+def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, dt: float = 1.0,
              t_max: float = 300.0) -> ArcResult:
-    """Fly constant-load-factor arcs (lanes) until an event, with a flight's own steps.
+    """Fly constant-load-factor arcs (lanes) until an energy, with a flight's own steps.
 
     Parameters
     ----------
@@ -110,10 +78,6 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_ga
         Throttles, held along the arc. [1]
     stop_E : ndarray, shape (L,), optional
         Stop where the energy reaches this value (the event). [m]
-    stop_gamma : (ndarray, ndarray), optional
-        ``(energy (n_e,), gamma (L, n_e))``: stop where γ crosses the path angle
-        interpolated in E from each lane's nodes (the rejoin of a branch: rising through
-        it after a dive, falling through it after a climb). [m, rad]
     dt : float
         Step. [s]
     t_max : float
@@ -122,34 +86,28 @@ def fly_arcs(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_ga
     Returns
     -------
     ArcResult
-        The state where each arc stopped, and the largest |α| and dynamic pressure and
-        the range of the load factor along it (at the start of every step and at the end).
+        The state where each arc stopped.
 
     Notes
     -----
     Each lane is :func:`~eclimb.runtime.integrator.fly_arc`: RK4 with α held over each
     step, solved at its start by the flight's warm-started secant
-    (:func:`~eclimb.runtime.integrator.alpha_warm_found`), an energy event landed on by
-    secant steps on the last step's fraction (within 1 mm), a γ event by one partial
-    step. An arc whose α cannot reach n at a step's start stops there (``alpha_limit``).
+    (:func:`~eclimb.runtime.integrator.alpha_warm_found`), the energy event landed on by
+    secant steps on the last step's fraction (within 1 mm). An arc whose α cannot reach
+    n at a step's start stops there (``alpha_limit``).
     """
-    return _fly(pb, h, V, gamma, m, n, pi_a, pi_r, stop_E, stop_gamma, dt, t_max, 0)[0]
-
-
-def fly_arc_paths(pb: Problem, h, V, gamma, m, n, pi_a, pi_r, *, stop_E=None, stop_gamma=None, dt: float = 1.0,
-                  max_steps: int = 2000):
-    """:func:`fly_arcs` (with ``t_max = max_steps × dt``), keeping every step.
-
-    Returns
-    -------
-    arc : ArcResult
-    paths : ndarray, shape (L, max_steps + 1, 10)
-        Each lane's rows of :data:`~eclimb.runtime.integrator.ARC_RECORD` (t from the
-        arc's start, the state, E, α) at every step's start and at the end.
-    rows : ndarray of int, shape (L,)
-        The rows of ``paths`` each lane filled.
-    """
-    return _fly(pb, h, V, gamma, m, n, pi_a, pi_r, stop_E, stop_gamma, dt, max_steps * dt, int(max_steps) + 1)
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise OptionError(f"dt={dt!r} s: expected a positive step")
+    L = np.shape(h)[0]
+    y0 = np.zeros((L, 7))
+    for q, x in enumerate((h, V, gamma, m)):
+        y0[:, q] = x
+    lane = [np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=np.float64), (L,))) for x in (n, pi_a, pi_r)]
+    target = np.full(L, np.nan) if stop_E is None else np.ascontiguousarray(stop_E, dtype=np.float64)
+    out = np.empty((L, len(ARC_COLUMNS)))
+    status = np.empty(L, dtype=np.int8)
+    fly_arc_lanes(pb.model, pb.atmosphere, arc_params(pb, dt), float(t_max), y0, *lane, target, out, status)
+    return ArcResult(*(out[:, c].copy() for c in range(len(ARC_COLUMNS))), status)
 
 
 def find_departure(pb: Problem, branch_state: Callable, E_bar, V_bar, n1, *, trials=(0.003, 0.01, 0.02, 0.04,
@@ -258,7 +216,7 @@ def node_branch_state(pb: Problem, energy: np.ndarray, nodes: dict, mass: np.nda
         The energy grid. [m]
     nodes : dict
         ``V``, ``gamma``, ``pi_a``, ``pi_r``: the branch on the grid, arrays (L, n_e) (one
-        row per lane; see :func:`_side_nodes`).
+        row per lane; see :func:`_before_nodes`).
     mass : ndarray, shape (L,)
         Mass of each lane. [kg]
 
@@ -298,12 +256,13 @@ def _fill(values: np.ndarray) -> np.ndarray:
     return np.where(source < n, out, np.nan)
 
 
-def _side_nodes(energy, col, Ebar, before: bool):
-    """A branch's nodes (L, n_e) on one side of each lane's jump: branch 0 on its own side,
-    the other maximum (branch 1, where it exists) beyond Ē, gaps filled from neighbours."""
-    own = (energy[None, :] < Ebar[:, None]) if before else (energy[None, :] > Ebar[:, None])
+def _before_nodes(energy, col, Ebar):
+    """The nodes (L, n_e) of the branch flown before each lane's jump: the global maximum
+    below Ē, the other maximum (branch 1, where it exists) beyond it, gaps filled from
+    neighbours; γ from the nodes' slope, sin γ = (dh/dE) P / V."""
+    own = energy[None, :] < Ebar[:, None]
     out = {}
-    for name in ("V", "h", "P", "Phi", "fuel_flow", "pi_a", "pi_r"):
+    for name in ("V", "h", "P", "pi_a", "pi_r"):
         b0 = np.where(col["valid"][:, :, 0] > 0, col[name][:, :, 0], np.nan)
         b1 = np.where(col["valid"][:, :, 1] > 0, col[name][:, :, 1], np.nan)
         out[name] = _fill(np.where(own, b0, b1))
@@ -312,23 +271,9 @@ def _side_nodes(energy, col, Ebar, before: bool):
     return out
 
 
-def _es_integrals(energy, nodes, lanes, E0, E1, n_sub=64):
-    """∫ dE/P, ∫ β dE/P, ∫ Φ dE/P from E0 to E1 along a branch's nodes (lanes)."""
-    f = np.linspace(0.0, 1.0, n_sub)
-    E = E0[:, None] + (E1 - E0)[:, None] * f[None, :]
-    rate = {k: _lane_interp((energy, nodes[k]), lanes, E) for k in ("P", "fuel_flow", "Phi")}
-    dE = np.diff(E, axis=1)
-
-    def trap(y):
-        return np.sum(0.5 * (y[:, 1:] + y[:, :-1]) * dE, axis=1)
-
-    inv = 1.0 / rate["P"]
-    return trap(inv), trap(rate["fuel_flow"] * inv), trap(rate["Phi"] * inv)
-
-
-def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, K: np.ndarray, mass: np.ndarray,
-                       n1_grid=DIVE_N1, n2_grid=DIVE_N2, dt: float = 1.0) -> dict:
-    """Fly every jump of some table columns with every (n1, n2) pair.
+def column_departures(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, K: np.ndarray, mass: np.ndarray,
+                      n1_grid=DIVE_N1, n2_grid=DIVE_N2, dt: float = 1.0) -> dict:
+    """The departure of every jump of some table columns for every (n1, n2) pair.
 
     Parameters
     ----------
@@ -338,23 +283,24 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
     col : dict
         Branch variables of each jump's column, ``name -> (J, n_e, 2)`` (one row per jump).
     jumps : dict
-        ``E, V1, V2, gamma1, gamma2, kind, E_prev`` arrays of shape (J,): the jumps and
-        the energy of the jump before each on its column (−inf if none).
+        ``E, V1, V2, gamma1, gamma2, h1, h2, kind, E_prev`` arrays of shape (J,): the jumps
+        and the energy of the jump before each on its column (−inf if none).
     K, mass : ndarray, shape (J,)
         Each jump's column. [kg m-3, kg]
     n1_grid, n2_grid : sequence of float
         Load factors of a dive's two arcs; a climb flies the swapped pair (n1 from
         ``n2_grid``, n2 from ``n1_grid``).
+    dt : float
+        Step of the arcs. [s]
 
     Returns
     -------
     dict
-        Arrays of shape (J, len(n1_grid), len(n2_grid)): ``n1``, ``n2`` (flown), ``V_bar``,
-        ``gamma_bar``, ``h_bar`` (flown at Ē), ``depart_E``, ``rejoin_E``, ``rejoin_dh``,
-        ``rejoin_dgamma``, ``transition_time``, ``transition_fuel``, ``transition_cost``,
-        ``excess_time``, ``excess_fuel``, ``excess_cost``, ``q_peak``, ``alpha_peak`` (the
-        largest dynamic pressure and |α| along both arcs), ``n_low``, ``n_high`` (the range
-        of the load factor flown) and ``status`` (:data:`TRANSITION_STATUS`).
+        The table's :data:`~eclimb.runtime.schema.DEPARTURE_VARIABLES` and
+        ``transition_status``, arrays of shape (J, len(n1_grid), len(n2_grid)): the load
+        factors flown, V̄ (Eq. 19), the departure energy (NaN where not found) and the
+        status (:data:`TRANSITION_STATUS`: ``ok`` where the departure was found and its
+        arc crossed Ē).
     """
     from eclimb.runtime.transition import transition_speed
 
@@ -367,100 +313,43 @@ def column_transitions(pb: Problem, energy: np.ndarray, col: dict, jumps: dict, 
     dive = jumps["kind"][jj] == 1
     n1 = np.where(dive, p1, p2)
     n2 = np.where(dive, p2, p1)
-    out = {name: np.full(jj.size, np.nan) for name in (
-        "V_bar", "gamma_bar", "h_bar", "depart_E", "rejoin_E", "rejoin_dh", "rejoin_dgamma", "transition_time",
-        "transition_fuel", "transition_cost", "excess_time", "excess_fuel", "excess_cost", "q_peak", "alpha_peak",
-        "n_low", "n_high")}
     status = np.zeros(jj.size, dtype=np.int8)
-    out["n1"], out["n2"] = n1, n2
-    if J == 0:
-        out = {k: v.reshape(shape) for k, v in out.items()}
-        out["status"] = status.reshape(shape)
-        return out
-    lim = (n1 >= pb.model.load_factor_min) & (n1 <= pb.model.load_factor_max) & \
-        (n2 >= pb.model.load_factor_min) & (n2 <= pb.model.load_factor_max)
-    status[~lim] = TRANSITION_STATUS.index("load_factor_limit")
-    # a jump whose branches were not both found at Ē (its refinement lost one) is not flown
-    resolved = np.isfinite(jumps["V1"]) & np.isfinite(jumps["V2"]) & np.isfinite(jumps["h1"]) & \
-        np.isfinite(jumps["h2"])
-    # nor one where a branch's path would climb or dive faster than vertically (|sin γ| > 1:
-    # the energy-state model does not hold there, nor Eq. 19 with it)
-    steep = resolved & ~(np.isfinite(jumps["gamma1"]) & np.isfinite(jumps["gamma2"]))
-    status[~resolved[jj]] = TRANSITION_STATUS.index("jump_unresolved")
-    status[steep[jj]] = TRANSITION_STATUS.index("steep_path")
-    lim &= resolved[jj] & ~steep[jj]
-    Ebar = jumps["E"][jj]
-    # R' and g at the transition: the mean altitude of the two branches at Ē
-    radius = None if pb.flat_earth else pb.radius + 0.5 * (jumps["h1"][jj] + jumps["h2"][jj])
-    g = G_STANDARD if pb.flat_earth else G_STANDARD * (pb.radius / radius) ** 2
     V_bar = np.full(jj.size, np.nan)
-    if lim.any():
-        sel = np.flatnonzero(lim)
-        V_bar[sel] = transition_speed(jumps["V1"][jj][sel], jumps["V2"][jj][sel], n1[sel], n2[sel],
-                                      jumps["gamma1"][jj][sel], jumps["gamma2"][jj][sel], omega_gamma=pb.omega_gamma,
-                                      radius=None if radius is None else radius[sel],
-                                      g=g if np.ndim(g) == 0 else g[sel])
-    out["V_bar"] = V_bar
-    lane_col = {k: v[jj] for k, v in col.items()}
-    A = _side_nodes(energy, lane_col, Ebar, before=True)
-    B = _side_nodes(energy, lane_col, Ebar, before=False)
-    K_l = K[jj]
-    branch_state = node_branch_state(pb, energy, A, mass[jj])
-
-    go = np.flatnonzero(lim)
     E_d = np.full(jj.size, np.nan)
+    if J:
+        lim = (n1 >= pb.model.load_factor_min) & (n1 <= pb.model.load_factor_max) & \
+            (n2 >= pb.model.load_factor_min) & (n2 <= pb.model.load_factor_max)
+        status[~lim] = TRANSITION_STATUS.index("load_factor_limit")
+        # a jump whose branches were not both found at Ē (its refinement lost one) is not flown
+        resolved = np.isfinite(jumps["V1"]) & np.isfinite(jumps["V2"]) & np.isfinite(jumps["h1"]) & \
+            np.isfinite(jumps["h2"])
+        # nor one where a branch's path would climb or dive faster than vertically (|sin γ| > 1:
+        # the energy-state model does not hold there, nor Eq. 19 with it)
+        steep = resolved & ~(np.isfinite(jumps["gamma1"]) & np.isfinite(jumps["gamma2"]))
+        status[~resolved[jj]] = TRANSITION_STATUS.index("jump_unresolved")
+        status[steep[jj]] = TRANSITION_STATUS.index("steep_path")
+        go = np.flatnonzero(lim & resolved[jj] & ~steep[jj])
+    else:
+        go = np.zeros(0, dtype=np.int64)
     if go.size:
-        sub_state = lambda E, lanes: branch_state(E, go[lanes])  # noqa: E731
+        Ebar = jumps["E"][jj]
+        # R' and g at the transition: the mean altitude of the two branches at Ē
+        radius = None if pb.flat_earth else pb.radius + 0.5 * (jumps["h1"][jj][go] + jumps["h2"][jj][go])
+        g = G_STANDARD if pb.flat_earth else G_STANDARD * (pb.radius / radius) ** 2
+        V_bar[go] = transition_speed(jumps["V1"][jj][go], jumps["V2"][jj][go], n1[go], n2[go],
+                                     jumps["gamma1"][jj][go], jumps["gamma2"][jj][go], omega_gamma=pb.omega_gamma,
+                                     radius=radius, g=g)
+        lane_col = {k: v[jj[go]] for k, v in col.items()}
+        state = node_branch_state(pb, energy, _before_nodes(energy, lane_col, Ebar[go]), mass[jj][go])
         # no departure below the previous jump of the column, nor below the grid's first
         # node (where the branch state would be clamped to that node's, off the path)
         floor = np.maximum(jumps["E_prev"][jj][go], energy[0])
-        Ed_g, arc1, st, found = find_departure(pb, sub_state, Ebar[go], V_bar[go], n1[go], dt=dt, E_floor=floor)
-        E_d[go] = Ed_g
+        Ed_g, arc1, st, found = find_departure(pb, state, Ebar[go], V_bar[go], n1[go], dt=dt, E_floor=floor)
         status[go[st != 0]] = TRANSITION_STATUS.index("no_departure")
-        lanes1 = go[found]
-        if lanes1.size:
-            ok1 = arc1.status == 0
-            status[lanes1[~ok1]] = np.array([0, 2, 3, 4])[arc1.status[~ok1]]
-            l1 = lanes1[ok1]
-            a1 = ArcResult(*(x[ok1] for x in arc1))
-            out["gamma_bar"][l1], out["h_bar"][l1] = a1.gamma, a1.h
-            # arc 2 with the joined branch's throttles at Ē, until γ crosses its path angle
-            pa = _lane_interp((energy, B["pi_a"]), l1, Ebar[l1] * (1 + 1e-9))
-            pr = _lane_interp((energy, B["pi_r"]), l1, Ebar[l1] * (1 + 1e-9))
-            pa, pr = np.round(pa), np.round(pr)
-            gam_nodes = (energy, B["gamma"][l1])
-            arc2 = fly_arcs(pb, a1.h, a1.V, a1.gamma, a1.m, n2[l1], pa, pr, stop_gamma=gam_nodes, dt=dt)
-            ok2 = arc2.status == 0
-            status[l1[~ok2]] = np.array([0, 2, 3, 4])[arc2.status[~ok2]]
-            l2 = l1[ok2]
-            a2 = ArcResult(*(x[ok2] for x in arc2))
-            a1 = ArcResult(*(x[ok2] for x in a1))
-            # the envelope along both arcs: q ≤ q_max (docs/method.md: Constraints, applies always); the
-            # load factor flown, which α holds at n1 and n2 wherever the arc was not stopped
-            out["q_peak"][l2] = np.maximum(a1.q_max, a2.q_max)
-            out["alpha_peak"][l2] = np.maximum(a1.alpha_max, a2.alpha_max)
-            out["n_low"][l2] = np.minimum(a1.n_low, a2.n_low)
-            out["n_high"][l2] = np.maximum(a1.n_high, a2.n_high)
-            status[l2[out["q_peak"][l2] > pb.model.q_max * (1.0 + 1e-9)]] = \
-                TRANSITION_STATUS.index("dynamic_pressure_limit")
-            out["depart_E"][l2] = E_d[l2]
-            out["rejoin_E"][l2] = a2.E
-            out["rejoin_dh"][l2] = a2.h - _lane_interp((energy, B["h"]), l2, a2.E)
-            out["rejoin_dgamma"][l2] = a2.gamma - _lane_interp((energy, B["gamma"]), l2, a2.E)
-            t = a1.t + a2.t
-            fuel = a1.fuel + a2.fuel
-            vol = a1.volume + a2.volume
-            cost = t if pb.objective == 1 else fuel + K_l[l2] * vol
-            tA, fA, cA = _es_integrals(energy, A, l2, E_d[l2], Ebar[l2])
-            tB, fB, cB = _es_integrals(energy, B, l2, Ebar[l2], a2.E)
-            out["transition_time"][l2], out["transition_fuel"][l2], out["transition_cost"][l2] = t, fuel, cost
-            out["excess_time"][l2] = t - (tA + tB)
-            out["excess_fuel"][l2] = fuel - (fA + fB)
-            out["excess_cost"][l2] = cost - (cA + cB)
-    bad = status != 0
-    for name in out:
-        if name not in ("n1", "n2", "V_bar"):
-            out[name] = np.where(bad, np.nan, out[name])
-    out = {k: v.reshape(shape) for k, v in out.items()}
-    out["status"] = status.reshape(shape)
-    return out
+        if found.size:
+            # the departure's own arc stopped short of Ē (α out of reach, the ground)
+            status[go[found]] = np.array([0, 2, 3, 4])[arc1.status]
+        E_d[go] = Ed_g
+    E_d = np.where(status == 0, E_d, np.nan)
+    return {"transition_n1": n1.reshape(shape), "transition_n2": n2.reshape(shape), "V_bar": V_bar.reshape(shape),
+            "depart_E": E_d.reshape(shape), "transition_status": status.reshape(shape)}

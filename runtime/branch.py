@@ -312,7 +312,7 @@ def lookup_points(raw, is_label, jE, energy, inv_mass, Ks, E, m, K, cubic, out, 
     st_inv = np.empty(sm)
     st_values = np.zeros((n_var, 2, se, sm))
     st_jE = np.empty((n_s, sm))
-    st = Guide(st_energy, st_inv, st_values, st_jE, np.zeros((n_s, sm), np.int64), np.zeros((n_s, sm, 6)))
+    st = Guide(st_energy, st_inv, st_values, st_jE, np.zeros((n_s, sm), np.int64), np.zeros((n_s, sm, 4)))
     wE = np.empty(4)
     wM = np.empty(4)
     acc = np.empty(n_var)

@@ -60,8 +60,8 @@ RECORD_COLUMNS = ("t", "h", "V", "gamma", "m", "range", "fuel_volume_used", "cos
 STATE = slice(R_H, R_COST + 1)
 
 #: Transition columns of :attr:`Guide.pairs`: whether the pair flies (1) or not (0), n1,
-#: n2, departure energy, V̄, rejoin energy.
-PAIR_OK, PAIR_N1, PAIR_N2, PAIR_DEP, PAIR_VBAR, PAIR_REJ = range(6)
+#: n2, departure energy.
+PAIR_OK, PAIR_N1, PAIR_N2, PAIR_DEP = range(4)
 
 
 class Guide(NamedTuple):
@@ -72,7 +72,7 @@ class Guide(NamedTuple):
     values: np.ndarray  #: (7, 2, n_e, n_m) GUIDE_VARIABLES per stored maximum
     jump_E: np.ndarray  #: (n_s, n_m) Ē of each jump slot at each mass node, NaN: none [m]
     jump_kind: np.ndarray  #: (n_s, n_m) 1 dive, 2 climb, 0 none
-    pairs: np.ndarray  #: (n_s, n_m, 6) the transition flown at each jump (see PAIR_OK ...)
+    pairs: np.ndarray  #: (n_s, n_m, 4) the transition flown at each jump (see PAIR_OK ...)
 
 
 class Params(NamedTuple):
@@ -312,12 +312,12 @@ def smoothed_branch(g, E, m, passed, width, h0, slope0, scratch):
 
 @kernel
 def jump_at(g, s, m):
-    """Jump slot s at mass m: (Ē, kind, the pair row: ok, n1, n2, departure energy, V̄,
-    rejoin energy); Ē is NaN where the slot has no jump at this mass."""
+    """Jump slot s at mass m: (Ē, kind, the pair row: ok, n1, n2, departure energy); Ē
+    is NaN where the slot has no jump at this mass."""
     j, _ = _cell(g.inv_mass, 1.0 / m)
     wm = (1.0 / m - g.inv_mass[j]) / (g.inv_mass[j + 1] - g.inv_mass[j])
     wm = min(max(wm, 0.0), 1.0)
-    none = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    none = (0.0, 0.0, 0.0, 0.0)
     if s < 0:
         return math.nan, 0, none
     e = _jump_energy(g, s, j, wm)
@@ -325,12 +325,11 @@ def jump_at(g, s, m):
     a = g.pairs[s, j]
     b = g.pairs[s, j + 1]
     if a[PAIR_OK] > 0.5 and b[PAIR_OK] > 0.5 and a[PAIR_N1] == b[PAIR_N1] and a[PAIR_N2] == b[PAIR_N2]:
-        return e, kind, (1.0, a[1] + (b[1] - a[1]) * wm, a[2] + (b[2] - a[2]) * wm, a[3] + (b[3] - a[3]) * wm,
-                         a[4] + (b[4] - a[4]) * wm, a[5] + (b[5] - a[5]) * wm)
+        return e, kind, (1.0, a[1] + (b[1] - a[1]) * wm, a[2] + (b[2] - a[2]) * wm, a[3] + (b[3] - a[3]) * wm)
     if a[PAIR_OK] > 0.5 and wm < 0.5:
-        return e, kind, (a[0], a[1], a[2], a[3], a[4], a[5])
+        return e, kind, (a[0], a[1], a[2], a[3])
     if b[PAIR_OK] > 0.5 and wm >= 0.5:
-        return e, kind, (b[0], b[1], b[2], b[3], b[4], b[5])
+        return e, kind, (b[0], b[1], b[2], b[3])
     return e, kind, none
 
 
@@ -639,7 +638,8 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     phase0 : int
         Phase (:data:`PHASES`).
     passed0 : int
-        Bit mask of the jump slots flown (or tracked) through so far.
+        Bit mask of the jump slots flown (or tracked) through so far; in the phase
+        "branch" every jump at or below the start's energy is added.
     flying0 : int
         Slot of the jump whose transition is being flown (phases 1, 2), else −1.
     alpha0 : float
@@ -680,7 +680,9 @@ def fly_segment(g, model, atm, p, y0, t0, phase0, passed0, flying0, alpha0, E_st
     gd_branch = np.zeros(9)  # scratch of the laws, so that gd keeps the step's guidance
     t = t0
     phase = phase0
-    passed = passed0
+    # a start above jumps not yet marked (a flight starting past them) tracks on from them:
+    # else the first step's departure check would look at the lowest of those, not the next
+    passed = _jumps_passed(g, p, y0, passed0) if phase0 == BRANCH else passed0
     flying = flying0
     alpha = alpha0
     k = k0

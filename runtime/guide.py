@@ -78,14 +78,14 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
                   len(ks) - 1, wk, values)
     # the transition of each jump, from the nearer K node
     n_slot = jE.shape[0]
-    pairs = np.zeros((n_slot, masses.size, 6))
+    pairs = np.zeros((n_slot, masses.size, 4))
     if n_slot and mode != "track":
         # numpy arrays at the nearer K node, taken once (an xarray lookup per element was
         # most of a resolution's 40-60 ms)
         # (pair_cost and track_cost only for "auto": a table being built has no choice yet)
         at = {name: table[name].values[..., near] for name in
-              ("transition_status", "transition_n1", "transition_n2", "depart_E", "V_bar", "rejoin_E", "best_n1",
-               "best_n2") + (("pair_cost", "track_cost") if mode == "auto" else ())}
+              ("transition_status", "transition_n1", "transition_n2", "depart_E")
+              + (("best_n1", "best_n2") if pair is None else ()) + (("pair_cost", "track_cost") if mode == "auto" else ())}
         st, tn1, tn2 = at["transition_status"], at["transition_n1"], at["transition_n2"]  # (slot, n1, n2, mass)
         for s in range(n_slot):
             for j in range(masses.size):
@@ -102,8 +102,7 @@ def resolve_guide(table: xr.Dataset, K: float, pair: tuple[int, int] | None, mod
                     continue
                 if mode == "auto" and not (at["pair_cost"][s, j] < at["track_cost"][s, j]):
                     continue  # tracking straight through it was cheaper (or the comparison failed)
-                pairs[s, j] = (1.0, float(tn1[s, a, b, j]), float(tn2[s, a, b, j]), float(at["depart_E"][s, a, b, j]),
-                               float(at["V_bar"][s, a, b, j]), float(at["rejoin_E"][s, a, b, j]))
+                pairs[s, j] = (1.0, float(tn1[s, a, b, j]), float(tn2[s, a, b, j]), float(at["depart_E"][s, a, b, j]))
     kind = table["jump_kind"].values[:, :, near].astype(np.int64)
     guide = Guide(energy, (1.0 / masses)[::-1].copy(), values, Ebar[:, ::-1].copy(), kind[:, ::-1].copy(),
                   pairs[:, ::-1].copy())

@@ -13,11 +13,11 @@ import numpy as np
 
 __all__ = ["TABLE_FORMAT", "BRANCH_DIMS", "JUMP_DIMS", "TRANSITION_DIMS", "AXES", "FLOWN_AXES", "CONSTRAINTS",
            "JUMP_KINDS", "TRANSITION_STATUS", "EARTH_MODELS", "BRANCH_VARIABLES", "JUMP_VARIABLES",
-           "TRANSITION_VARIABLES", "CHOICE_VARIABLES", "LAYOUT", "REQUIRED_VARIABLES", "LABELS", "REQUIRED_ATTRS",
-           "flag_attrs"]
+           "DEPARTURE_VARIABLES", "FLOWN_VARIABLES", "TRANSITION_VARIABLES", "CHOICE_VARIABLES", "LAYOUT",
+           "REQUIRED_VARIABLES", "LABELS", "REQUIRED_ATTRS", "flag_attrs"]
 
 #: Version of the table layout written by the pipeline and read by the runtime.
-TABLE_FORMAT = 1
+TABLE_FORMAT = 2
 
 # --------------------------------------------------------------------------------------
 # Dimensions
@@ -56,7 +56,7 @@ CONSTRAINTS = (
 JUMP_KINDS = ("none", "dive", "climb")
 #: ``transition_status``: whether the transition was flown (0), or why not (-1: no jump).
 TRANSITION_STATUS = ("ok", "no_departure", "alpha_limit", "no_rejoin", "ground", "load_factor_limit",
-                     "jump_unresolved", "dynamic_pressure_limit", "steep_path")
+                     "jump_unresolved", "dynamic_pressure_limit", "steep_path", "not_flown")
 #: The ``earth_model`` attribute.
 EARTH_MODELS = ("flat", "spherical")
 
@@ -104,37 +104,49 @@ JUMP_VARIABLES = {
     "jump_P_over_Phi2": ("m kg-1", "objective of the branch after the jump at E bar"),
 }
 
-#: Transition variables (over :data:`TRANSITION_DIMS`) besides ``transition_status``.
-TRANSITION_VARIABLES = {
-    "transition_n1": ("1", "load factor flown on the first arc"),
-    "transition_n2": ("1", "load factor flown on the second arc"),
+#: Transition variables (over :data:`TRANSITION_DIMS`) of the departure search
+#: (:func:`eclimb.pipeline.transitions.column_departures`), besides ``transition_status``.
+DEPARTURE_VARIABLES = {
+    "transition_n1": ("1", "load factor of the first arc, from the departure through E bar"),
+    "transition_n2": ("1", "load factor the rejoin arc onto the new branch is started at"),
     "V_bar": ("m s-1", "crossing speed at E bar by Eq. 19"),
-    "gamma_bar": ("rad", "flight-path angle flown at E bar (full equations)"),
+    "depart_E": ("m", "departure energy: the first arc from the branch here crosses E bar at V_bar"),
+}
+
+#: Transition variables of each pair flown from its departure by the runtime's own flight,
+#: searches off (:func:`eclimb.pipeline.choice.flown_transitions`): what ``fly`` flies.
+FLOWN_VARIABLES = {
+    "gamma_bar": ("rad", "flight-path angle flown at E bar"),
     "h_bar": ("m", "altitude flown at E bar"),
-    "depart_E": ("m", "departure energy: the first arc from here crosses E bar at V_bar"),
-    "rejoin_E": ("m", "energy where the second arc's path angle crosses the joined branch's (may be below E bar)"),
-    "rejoin_dh": ("m", "altitude above the joined branch at rejoin (left to the tracking law)"),
-    "rejoin_dgamma": ("rad", "path angle minus the joined branch's at rejoin"),
-    "transition_time": ("s", "time from departure to rejoin"),
-    "transition_fuel": ("kg", "fuel burned from departure to rejoin"),
-    "transition_cost": ("kg", "cost from departure to rejoin (fuel + K volume; time in s for the time objective)"),
+    "rejoin_E": ("m", "energy where the rejoin hands over to the tracking law"),
+    "rejoin_dh": ("m", "altitude above the joined branch at the hand-over (left to the tracking law)"),
+    "rejoin_dgamma": ("rad", "path angle minus the joined branch's at the hand-over"),
+    "transition_time": ("s", "time from departure to the hand-over"),
+    "transition_fuel": ("kg", "fuel burned from departure to the hand-over"),
+    "transition_cost": ("kg", "cost from departure to the hand-over (fuel + K volume; time in s for the time "
+                              "objective)"),
     "excess_time": ("s", "transition time minus the energy-state path's over the same energies (instant jump)"),
     "excess_fuel": ("kg", "transition fuel minus the energy-state path's over the same energies"),
     "excess_cost": ("kg", "transition cost minus the energy-state path's (s for the time objective)"),
-    "transition_q_peak": ("Pa", "largest dynamic pressure flown from departure to rejoin"),
-    "transition_alpha_peak": ("rad", "largest |angle of attack| flown from departure to rejoin"),
-    "transition_n_low": ("1", "smallest load factor (L + T_gamma)/(m g) flown from departure to rejoin"),
-    "transition_n_high": ("1", "largest load factor flown from departure to rejoin"),
+    "transition_q_peak": ("Pa", "largest dynamic pressure flown from departure to the hand-over"),
+    "transition_alpha_peak": ("rad", "largest |angle of attack| flown from departure to the hand-over"),
+    "transition_n_low": ("1", "smallest load factor (L + T_gamma)/(m g) flown from departure to the hand-over"),
+    "transition_n_high": ("1", "largest load factor flown from departure to the hand-over"),
+    "choice_cost": ("kg", "cost from choice_E0 to choice_E1 flying this pair (s for the time objective): the "
+                          "best pair is the least"),
 }
 
+#: Every transition variable besides ``transition_status``.
+TRANSITION_VARIABLES = {**DEPARTURE_VARIABLES, **FLOWN_VARIABLES}
+
 #: The build's comparison of each jump flown through both ways with the runtime's law
-#: (:func:`eclimb.pipeline.choice.transition_choice`; over :data:`JUMP_DIMS`).
+#: (:func:`eclimb.pipeline.choice.flown_transitions`; over :data:`JUMP_DIMS`).
 CHOICE_VARIABLES = {
     "track_cost": ("kg", "cost from choice_E0 to choice_E1 tracking h* straight through the jump with the runtime's "
                          "law (s for the time objective)"),
     "pair_cost": ("kg", "the same flying the best pair's transition (the runtime flies it where this is less)"),
-    "choice_E0": ("m", "energy where both flights of the comparison start, on the path"),
-    "choice_E1": ("m", "energy where both stop"),
+    "choice_E0": ("m", "energy where the comparison's flights start, on the path"),
+    "choice_E1": ("m", "energy where they stop"),
 }
 
 #: The dimensions of each variable (those of :data:`REQUIRED_VARIABLES` must be present;

@@ -60,8 +60,11 @@ def test_a_rebuilt_slice_equals_the_shipped_table(name):
     earth = cfg["earth"]
     kwargs = {"flat_earth": True} if earth["model"] == "flat" else {
         "latitude": earth["latitude_deg"], "azimuth": earth["azimuth_deg"]}
-    rebuilt = build_table(name, objective=table.attrs["objective"], energy=table.energy.values, mass=[mass], K=[K],
-                          local_scheduler="synchronous", progress=False, **kwargs)
+    # with the mass node below: a flight from this column's mass burns towards it, so the
+    # build's transition flights see the same two nodes as in the shipped table
+    rebuilt = build_table(name, objective=table.attrs["objective"], energy=table.energy.values,
+                          mass=[float(table.mass.values[j - 1]), mass], K=[K], local_scheduler="synchronous",
+                          progress=False, **kwargs).isel(mass=[1])
     shipped = table.isel(mass=[j], K=[k])
     # On this machine the rebuild is bit-identical. Elsewhere numpy's vectorised exp/sin
     # may differ in the last bit, which can flip a golden-section or bisection step at
@@ -82,6 +85,8 @@ def test_a_rebuilt_slice_equals_the_shipped_table(name):
     theirs = theirs[np.argsort(shipped.jump_E.values[theirs, 0, 0])]
     assert mine.size == theirs.size == n
     np.testing.assert_array_equal(rebuilt.jump_kind.values[mine, 0, 0], shipped.jump_kind.values[theirs, 0, 0])
+    for var in ("best_n1", "best_n2"):
+        np.testing.assert_array_equal(rebuilt[var].values[mine, 0, 0], shipped[var].values[theirs, 0, 0], err_msg=var)
     for var in ("jump_E", "jump_V1", "jump_V2", "jump_h1", "jump_h2"):
         np.testing.assert_allclose(rebuilt[var].values[mine, 0, 0], shipped[var].values[theirs, 0, 0], rtol=1e-6,
                                    err_msg=var)
@@ -95,12 +100,13 @@ def test_a_rebuilt_slice_equals_the_shipped_table(name):
                                    atol=1e-9, err_msg=var)
     # the transitions of those jumps: the same outcome for every pair, the same numbers
     # within the departure search's own tolerance (it stops when all lanes of a task are
-    # within 0.05 m/s, so a task with other lanes may stop an iteration earlier or later)
+    # within 0.05 m/s, so a task with other lanes may stop an iteration earlier or later);
+    # the flights on from the departures move with it
     np.testing.assert_array_equal(rebuilt.transition_status.values[mine, :, :, 0, 0],
                                   shipped.transition_status.values[theirs, :, :, 0, 0])
     np.testing.assert_allclose(rebuilt.V_bar.values[mine, :, :, 0, 0], shipped.V_bar.values[theirs, :, :, 0, 0],
                                rtol=1e-6, equal_nan=True)
-    for var in ("depart_E", "rejoin_E", "transition_time"):
+    for var in ("depart_E", "rejoin_E", "transition_time", "choice_cost"):
         np.testing.assert_allclose(rebuilt[var].values[mine, :, :, 0, 0], shipped[var].values[theirs, :, :, 0, 0],
                                    rtol=2e-3, equal_nan=True, err_msg=var)
 
@@ -133,7 +139,7 @@ def test_ssto_dive_transitions_are_reported_honestly():
     ex = t.excess_fuel.values[slot]
     assert (st == 0).any(), "at least one pair flies the ssto's dive"
     assert np.all(np.isfinite(ex[st == 0])) and np.all(np.isnan(ex[st != 0]))
-    assert np.all(np.isnan(t.depart_E.values[slot][st != 0]))
+    assert np.all(np.isnan(t.depart_E.values[slot][st == TRANSITION_STATUS.index("no_departure")]))
     print(f"\nssto dive at E bar {float(t.jump_E[slot]):.0f} m, 190 t, K = 0: excess fuel [kg] / status")
     for a, n1 in enumerate(t.n1.values):
         cells = [f"{ex[a, b]:7.1f}" if st[a, b] == 0 else f"{TRANSITION_STATUS[st[a, b]]:>12}"
@@ -145,31 +151,36 @@ def test_ssto_dive_transitions_are_reported_honestly():
 
 def test_the_ssto_climbs_say_why_they_are_not_flown():
     """The ssto's climbs: the small high-K ones near Mach 1.7 leave a branch that climbs at
-    23-26 deg (Eq. 19 rests on small angles; docs/method.md: Flying names this as the usual cause of no
-    departure), the one that does fly overshoots q_max, and the 1373 km climb off the
-    heating limit finds no departure. Each says so; none carries a number."""
+    23-26 deg (Eq. 19 rests on small angles; docs/method.md: Flying names this as the usual
+    cause of no departure), and most find no departure; the 1373 km climb off the heating
+    limit finds none. A few fly (at 168.9 t, K = 100). Each that does not says why and
+    carries no departure."""
     from eclimb.runtime.schema import TRANSITION_STATUS
 
     t = eclimb.open_table("ssto")
     climb = np.broadcast_to((t.jump_kind.values == 2)[:, None, None], t.transition_status.shape)
     st = t.transition_status.values[climb]
     assert st.size > 0
-    assert not np.any(st == 0)
-    assert set(TRANSITION_STATUS[c] for c in np.unique(st)) <= {"no_departure", "dynamic_pressure_limit",
-                                                              "alpha_limit"}
-    assert np.all(np.isnan(t.depart_E.values[climb]))
+    assert 0 < np.sum(st == 0) < 0.1 * st.size
+    assert set(TRANSITION_STATUS[c] for c in np.unique(st)) <= {"ok", "no_departure", "no_rejoin"}
+    assert np.all(np.isnan(t.depart_E.values[climb][st == TRANSITION_STATUS.index("no_departure")]))
     steep = t.jump_gamma1.values[(t.jump_kind.values == 2) & (t.jump_E.values < 1e5)]
     assert np.all(steep > np.radians(20.0))
+    high = np.broadcast_to((t.jump_E.values > 1e5)[:, None, None], t.transition_status.shape)
+    assert high.any() and np.all(t.transition_status.values[high] == TRANSITION_STATUS.index("no_departure"))
     print("\nssto climbs, status counts: " + ", ".join(
         f"{TRANSITION_STATUS[c]} {n}" for c, n in zip(*np.unique(st, return_counts=True))))
 
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_every_stored_transition_stays_inside_the_envelope(name):
-    """Along every transition the table stores (departure to rejoin, both arcs), the load
-    factor flown, (L + T_γ)/(m g) from the forces, is the commanded n1 or n2 and inside the
-    vehicle's limits; |α| and the dynamic pressure stay inside theirs. Failed pairs hold
-    no numbers."""
+    """Along every transition the table stores (departure to hand-over, as the flight
+    flies it), the load factor flown, (L + T_γ)/(m g) from the forces, is n1 from the
+    departure (less where α is at its limit) and the rejoin arc's, which reaches n2 and
+    pulls no harder than its cap, 1 + (n2 − 1)(1 + the rejoin's margin); all inside the
+    vehicle's limits, as are |α| and the dynamic pressure. Failed pairs hold no numbers."""
+    from eclimb.runtime.guidance import _REJOIN_MARGIN
+
     t = eclimb.open_table(name)
     v = eclimb.load_vehicle(name)
     st = t.transition_status.values
@@ -177,12 +188,14 @@ def test_every_stored_transition_stays_inside_the_envelope(name):
     assert ok.any()
     n1, n2 = t.transition_n1.values[ok], t.transition_n2.values[ok]
     lo, hi = t.transition_n_low.values[ok], t.transition_n_high.values[ok]
-    np.testing.assert_allclose(lo, np.minimum(n1, n2), atol=1e-6)
-    np.testing.assert_allclose(hi, np.maximum(n1, n2), atol=1e-6)
+    cap = 1.0 + (n2 - 1.0) * (1.0 + _REJOIN_MARGIN)
+    dive = n1 < 1.0
+    assert np.all(lo[dive] <= n1[dive] + 1e-9) and np.all(hi[dive] >= n2[dive]) and np.all(hi[dive] <= cap[dive] + 1e-9)
+    assert np.all(hi[~dive] <= n1[~dive] + 1e-9) and np.all(lo[~dive] <= n2[~dive]) and np.all(lo[~dive] >= cap[~dive] - 1e-9)
     assert np.all(lo >= v.model.load_factor_min - 1e-6) and np.all(hi <= v.model.load_factor_max + 1e-6)
     assert np.all(t.transition_alpha_peak.values[ok] <= max(abs(v.model.alpha_min), abs(v.model.alpha_max)) + 1e-9)
     assert np.all(t.transition_q_peak.values[ok] <= v.model.q_max)
-    for var in ("transition_n_low", "transition_q_peak", "depart_E", "excess_cost"):
+    for var in ("transition_n_low", "transition_q_peak", "rejoin_E", "excess_cost", "choice_cost"):
         assert np.all(np.isnan(t[var].values[~ok])), var
     print(f"\n{name}: {ok.sum()} transitions flown; load factor {lo.min():.2f}..{hi.max():.2f}, "
           f"|alpha| <= {np.degrees(t.transition_alpha_peak.values[ok].max()):.1f} deg, "
@@ -191,20 +204,21 @@ def test_every_stored_transition_stays_inside_the_envelope(name):
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_the_auto_choice_is_what_the_runtime_flies_today(name):
-    """track_cost / pair_cost (the lookup behind transitions="auto") are today's runtime
-    law flown through each jump both ways; where a pair flies, flying it beat tracking
-    through on both vehicles almost everywhere (docs/method.md: Flying: by several seconds on the F-4)."""
-    from eclimb.pipeline.choice import transition_choice
+    """The flown transitions, the best pair and track_cost / pair_cost (the lookup behind
+    transitions="auto") are today's runtime flight from each departure and through each
+    jump both ways; where a pair flies, flying it beat tracking through on both vehicles
+    almost everywhere (docs/method.md: Flying: by several seconds on the F-4)."""
+    from eclimb.pipeline.choice import flown_transitions
+    from eclimb.runtime.schema import FLOWN_VARIABLES
 
     table = eclimb.open_table(name)
-    again = transition_choice(table)
-    for var in CHOICE_VARIABLES:
+    again = flown_transitions(table)
+    np.testing.assert_array_equal(again["status"], table.transition_status.values)
+    for var in (*CHOICE_VARIABLES, *FLOWN_VARIABLES, "best_n1", "best_n2"):
         np.testing.assert_allclose(again[var], table[var].values, rtol=1e-6, equal_nan=True, err_msg=var)
     flown = np.isfinite(table.best_n1.values)
     both = np.isfinite(table.track_cost.values) & np.isfinite(table.pair_cost.values)
-    # every jump with a pair is compared, except at the lightest mass: there the vehicle
-    # is empty (its minimum mass) and the first fuel burnt ends the flight
-    assert np.all(both[:, 1:][flown[:, 1:]])
+    assert np.all(both[flown])
     gain = table.track_cost.values[both] - table.pair_cost.values[both]
     assert np.mean(gain > 0) > 0.8
     unit = "s" if table.attrs["objective"] == "time" else "kg"

@@ -1,4 +1,5 @@
-"""Transition arcs on the full equations: the departure that crosses Ē at V̄ (docs/method.md: Jumps, Transitions)."""
+"""Transitions on the full equations: the departure that crosses Ē at V̄, and the flight on from it that the
+table stores (docs/method.md: Jumps, Transitions)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import pytest
 
 import eclimb
 from eclimb.pipeline.energy_state import make_problem
-from eclimb.pipeline.transitions import _side_nodes, find_departure, fly_arcs, node_branch_state
+from eclimb.pipeline.transitions import _before_nodes, find_departure, fly_arcs, node_branch_state
 
 
 @pytest.fixture(scope="module")
@@ -22,12 +23,12 @@ def f4_dive(atmosphere):
     col = table.isel(mass=2, K=0)
     slot = int(np.flatnonzero(np.isfinite(col.jump_E.values))[0])
     jump = {name: float(col[f"jump_{name}"].values[slot]) for name in ("E", "V1", "V2", "gamma1", "gamma2", "h1")}
-    names = ("V", "h", "P", "Phi", "fuel_flow", "pi_a", "pi_r", "valid")
+    names = ("V", "h", "P", "pi_a", "pi_r", "valid")
     values = {k: np.moveaxis(col[k].values, 0, -1)[None] for k in names}  # (1, n_e, 2)
 
     def branch(L):
         lanes = {k: np.repeat(v, L, axis=0) for k, v in values.items()}
-        nodes = _side_nodes(col.energy.values, lanes, np.full(L, jump["E"]), before=True)
+        nodes = _before_nodes(col.energy.values, lanes, np.full(L, jump["E"]))
         return node_branch_state(pb, col.energy.values, nodes, np.full(L, float(col.mass)))
 
     return pb, jump, branch, float(col.mass)
@@ -35,9 +36,9 @@ def f4_dive(atmosphere):
 
 def test_level_flight_at_n_1_keeps_the_path_angle(f4_dive):
     """n = cos γ on a flat Earth: dγ/dt = 0 (a check of the γ equation flown). As in a
-    flight, α is solved for n at each step's start and held over the step: the load
-    factor is n at every step's start, and γ drifts only by what the held α gains as the
-    aircraft accelerates over a step, to first order in the step."""
+    flight, α is solved for n at each step's start and held over the step: γ drifts only
+    by what the held α gains as the aircraft accelerates over a step, to first order in
+    the step."""
     pb, _, _, m = f4_dive
     gamma = {}
     for dt in (1.0, 0.1):
@@ -45,8 +46,7 @@ def test_level_flight_at_n_1_keeps_the_path_angle(f4_dive):
                        np.array([1.0]), np.array([0.0]), t_max=10.0, dt=dt)
         assert arc.status[0] == 2  # no event asked for: it flies to the time limit
         assert arc.t[0] == pytest.approx(10.0)
-        assert arc.fuel[0] > 0.0 and arc.m[0] == pytest.approx(m - arc.fuel[0])
-        assert arc.n_low[0] == pytest.approx(1.0, abs=1e-12) and arc.n_high[0] == pytest.approx(1.0, abs=1e-12)
+        assert 0.0 < m - arc.m[0] < 0.01 * m  # fuel burned
         gamma[dt] = arc.gamma[0]
     assert 0.0 < gamma[1.0] < np.radians(0.5)  # climbing a little: the lift grows with the speed
     assert gamma[0.1] == pytest.approx(0.1 * gamma[1.0], rel=0.05)
@@ -104,8 +104,9 @@ def test_table_transitions_of_the_f4_dive(f4_table):
     # what failed says why, with no numbers
     assert np.all(np.isnan(depart[~ok]))
     assert set(np.unique(st[~ok])) <= {1, 2, 3, 4}
-    # the rejoin sits above the joined branch (docs/method.md: Jumps, Transitions: the pull-up levels out above it)
-    assert np.all(t.rejoin_dh.values[0, :, :, :, 0][ok] > 0)
+    # the flight hands over to the tracking law near the joined branch (docs/method.md: the rejoin)
+    assert np.all(np.abs(t.rejoin_dh.values[0, :, :, :, 0][ok]) < 300.0)
+    assert np.all(t.rejoin_E.values[0, :, :, :, 0][ok] > np.broadcast_to(E_bar, depart.shape)[ok])
     # the paper's finding for its vehicle, held for the F-4: n2 = 2.0 costs less than 2.5 (n1 = 0.5)
     ex = t.excess_time.sel(n1=0.5, K=0.0).values[0]  # (n2, mass)
     both = np.isfinite(ex[1]) & np.isfinite(ex[2])
@@ -136,10 +137,11 @@ def ssto_q1000_dive(tmp_path_factory, atmosphere):
     path = tmp_path_factory.mktemp("vehicle") / "ssto_q1000.toml"
     path.write_text(text)
     variant = eclimb.load_vehicle(path)
-    table = build_table(variant, energy="9000:16000:29", mass="190000", K="0", local_scheduler="synchronous",
+    # two masses: a table with one mass node cannot be flown, nor its transitions (not_flown)
+    table = build_table(variant, energy="9000:20000:45", mass="180000,190000", K="0", local_scheduler="synchronous",
                         progress=False)
     shipped = eclimb.open_table("ssto").sel(mass=190000.0, K=0.0)
-    return variant, table.isel(mass=0, K=0), shipped
+    return variant, table.isel(mass=1, K=0), shipped
 
 
 def test_a_dive_onto_q_max_uses_the_constraint_speed(ssto_q1000_dive, atmosphere):
@@ -213,36 +215,39 @@ def test_a_path_steeper_than_vertical_is_a_status():
 
 def test_a_climb_transition_flies_n1_above_one_then_n2_below():
     """The n1 > 1 > n2 path, on a climb of the shipped ssto table (slot 10 at 168.9 t,
-    K = 100: 6.66 -> 8.53 km near Mach 1.7) with the q_max limit lifted, since the
-    transition overshoots it (the table flags it dynamic_pressure_limit): the pull-up
-    departs below Ē, crosses Ē climbing, and the push-over rejoins where γ falls through
-    the upper branch's path angle."""
-    from eclimb.pipeline.build import mass_transitions, table_column_inputs
-    from eclimb.runtime.schema import TRANSITION_STATUS
-
+    K = 100: 6.66 -> 8.53 km near Mach 1.7): the pull-up departs below Ē, crosses Ē
+    climbing, and the push-over hands over above Ē, inside q_max."""
     table = eclimb.open_table("ssto")
     v = eclimb.load_vehicle("ssto")
-    j, k = 5, 10
-    vals, jumps = table_column_inputs(table, j)
-    sel = np.flatnonzero((jumps.column == k) & (jumps.kind == 2) & (jumps.E < 1e5))
-    slot_E = float(table.jump_E.values[10, j, k])
-    assert np.isclose(jumps.E[sel], slot_E).any()
-    pb = make_problem(v, objective="fuel", omega_gamma=float(table.attrs["omega_gamma"]))
-    shipped = table.transition_status.values[10, :, :, j, k]
-    assert (shipped == TRANSITION_STATUS.index("dynamic_pressure_limit")).any()
-    lifted = pb._replace(model=pb.model._replace(q_max=np.inf))
-    # the jumps of this K column only (each flies against its own column's neighbours)
-    jumps = type(jumps)(*(field[jumps.column == k] for field in jumps))
-    sel = np.flatnonzero((jumps.kind == 2) & (jumps.E < 1e5))
-    r = mass_transitions(lifted, table.energy.values, vals, jumps, table.K.values, float(table.mass[j]))
-    i = int(sel[np.argmin(np.abs(jumps.E[sel] - slot_E))])
-    ok = r["status"][i] == 0
+    c = table.isel(jump=10, mass=5, K=10)
+    assert int(c.jump_kind) == 2
+    slot_E = float(c.jump_E)
+    ok = c.transition_status.values == 0
     assert ok.sum() >= 3
-    assert np.all(r["n1"][i][ok] > 1.0) and np.all(r["n2"][i][ok] < 1.0)
-    assert np.all(r["depart_E"][i][ok] < slot_E)
-    assert np.all(r["gamma_bar"][i][ok] > 0.0)  # climbing through Ē
-    assert np.all(r["rejoin_E"][i][ok] > slot_E)
-    # flown over the limit: the table's flag was right
-    assert np.all(r["q_peak"][i][ok] > v.model.q_max)
-    print(f"\nssto climb at E bar {slot_E:.0f} m, q_max lifted: excess fuel [kg] "
-          f"{np.round(r['excess_fuel'][i], 1).tolist()}; peak q {np.nanmax(r['q_peak'][i]) / 1e3:.0f} kPa")
+    assert np.all(c.transition_n1.values[ok] > 1.0) and np.all(c.transition_n2.values[ok] < 1.0)
+    assert np.all(c.depart_E.values[ok] < slot_E)
+    assert np.all(c.gamma_bar.values[ok] > 0.0)  # climbing through Ē
+    assert np.all(c.rejoin_E.values[ok] > slot_E)
+    assert np.all(c.transition_q_peak.values[ok] <= v.model.q_max)
+    assert np.all(c.transition_n_high.values[ok] > 1.0) and np.all(c.transition_n_low.values[ok] < 1.0)
+    print(f"\nssto climb at E bar {slot_E:.0f} m: excess fuel [kg] {np.round(c.excess_fuel.values, 1).tolist()}; "
+          f"peak q {np.nanmax(c.transition_q_peak.values) / 1e3:.0f} kPa")
+
+
+def test_a_table_no_flight_can_fly_keeps_its_departures_as_not_flown():
+    """One mass node: no flight can fly the table (a flight burns fuel), so the build
+    cannot fly its transitions on from their departures. The departures stay, with the
+    status not_flown and no flown numbers; the table names no best pair."""
+    from eclimb.pipeline.build import build_table
+    from eclimb.runtime.schema import FLOWN_VARIABLES, TRANSITION_STATUS
+
+    t = build_table("ssto", energy="9000:16000:29", mass="190000", K="0", local_scheduler="synchronous",
+                    progress=False).isel(mass=0, K=0)
+    st = t.transition_status.values[0]
+    found = st == TRANSITION_STATUS.index("not_flown")
+    assert found.sum() >= 4
+    assert set(TRANSITION_STATUS[s] for s in np.unique(st)) == {"not_flown", "no_departure"}
+    assert np.all(np.isfinite(t.depart_E.values[0][found])) and np.all(np.isnan(t.depart_E.values[0][~found]))
+    for name in FLOWN_VARIABLES:
+        assert np.all(np.isnan(t[name].values)), name
+    assert np.isnan(t.best_n1.values).all() and np.isnan(t.pair_cost.values).all()

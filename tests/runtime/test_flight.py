@@ -100,7 +100,7 @@ def test_f4_time_against_optimal_control(f4_flight):
     print(f"\nF-4 time to climb {t:.2f} s: {100 * over:+.2f} % against Dymos's {DYMOS_F4_TIME:g} s; "
           f"energy-state prediction {a['energy_state_time']:.2f} s")
     # within 2 % of the optimal-control time (issue 15: at most 327.4 s); it flies about
-    # 326.9 s (the terminal manoeuvre, the rejoin and the departure of docs/method.md §8)
+    # 327.0 s (the terminal manoeuvre, the rejoin and the departure of docs/method.md §8)
     assert abs(over) < 0.02
     # The energy-state path (instantaneous jumps, no zoom) is a lower bound here.
     assert a["energy_state_time"] < t

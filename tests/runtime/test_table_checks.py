@@ -92,17 +92,17 @@ def test_missing_axis_coordinate(f4_table, tmp_path):
     _refused(_write(f4_table.drop_vars("mass"), tmp_path), "variable 'mass' (the mass axis) is missing")
 
 
-@pytest.mark.parametrize("value, shown", [(2, "table_format=2;"), ("1", "table_format='1';"),
+@pytest.mark.parametrize("value, shown", [(1, "table_format=1;"), (3, "table_format=3;"), ("2", "table_format='2';"),
                                           ("one", "table_format='one';"), (1.5, "table_format=1.5;")])
 def test_table_format(f4_table, tmp_path, value, shown):
     ds = f4_table.copy()
     ds.attrs = {**ds.attrs, "table_format": value}
-    _refused(_write(ds, tmp_path), shown, "expected 1, the format this eclimb reads")
+    _refused(_write(ds, tmp_path), shown, "expected 2, the format this eclimb reads")
 
 
 def test_table_format_as_float_opens(f4_table, tmp_path):
     ds = f4_table.copy()
-    ds.attrs = {**ds.attrs, "table_format": 1.0}
+    ds.attrs = {**ds.attrs, "table_format": 2.0}
     eclimb.open_table(_write(ds, tmp_path))
 
 
@@ -207,7 +207,7 @@ _SHA = "50e85d46bad3e05f2418ee700dab73df39e36dc8eabb54c6f78a0d94b9a209ee"
     ("attr:vehicle=4", ["vehicle=4; expected a vehicle's name"]),
     ("attr:vehicle=\"f4\\u001b[2J\"", ["vehicle='f4\\x1b[2J'; expected a vehicle's name"]),
     ("attr:history=5", ["history=5; expected text"]),
-    ("attr:table_format=\"1\"", ["table_format='1'; expected 1"]),
+    ("attr:table_format=\"2\"", ["table_format='2'; expected 2"]),
 ])
 def test_refused_in_memory(f4_table, how, fragments):
     ds = _damaged(f4_table, how)
