@@ -11,10 +11,13 @@ ScipyOptimizeDriver (Dymos' example uses pyOptSparse), twice:
 
 * from Dymos' example guess: straight lines between its end values over 350 s;
 * from ``eclimb.fly("f4")`` (the shipped F-4 table flying its shipped mission, which is
-  this problem's start and end: checked below) through ``eclimb.set_dymos_guess``.
+  this problem's start and end: checked below) through ``eclimb.set_dymos_guess``, with
+  the run-time searches (the default) and without (``settings={"search": False}``, the
+  table's own departure and zoom).
 
 Prints, for each guess, SLSQP's iterations, the driver's model evaluations, the
-optimizer's seconds (wall and CPU) and the final time; the two must reach the same optimum.
+optimizer's seconds (wall and CPU) and the final time; those that converge must reach the
+same optimum.
 
     python benchmarks/bench_dymos.py [--transcription radau|gauss-lobatto] [--segments N] [--order N]
 
@@ -130,26 +133,30 @@ def main(argv=None) -> None:
     check_mission(mission)
     gd = eclimb.Guidance("f4")
     gd.fly(mission)  # loads (or compiles) the kernels
-    t0 = time.perf_counter()
-    trajectory = gd.fly(mission)
-    t_fly = time.perf_counter() - t0
-    end = trajectory.isel(t=-1)
-    print(f"eclimb.fly('f4'): {1e3 * t_fly:.1f} ms, status {trajectory.attrs['status']}, final time "
-          f"{trajectory.attrs['final_time']:.1f} s, end h {float(end.h):.1f} m, Mach {float(end.mach):.4f}, "
-          f"gamma {float(end.gamma):.2e} rad (the mission's start and end are Dymos' problem's)")
+    flights = {}
+    for guess, settings in (("eclimb", None), ("fixed", {"search": False})):
+        t0 = time.perf_counter()
+        trajectory = gd.fly(mission, settings=settings)
+        t_fly = time.perf_counter() - t0
+        end = trajectory.isel(t=-1)
+        print(f"eclimb.fly('f4'{'' if settings is None else ', settings=' + repr(settings)}): {1e3 * t_fly:.1f} ms, "
+              f"status {trajectory.attrs['status']}, final time {trajectory.attrs['final_time']:.1f} s, end h "
+              f"{float(end.h):.3f} m, Mach {float(end.mach):.4f}, gamma {float(end.gamma):.2e} rad (the mission's "
+              f"start and end are Dymos' problem's)")
+        flights[guess] = trajectory
     print(f"{args.transcription}, {args.segments} segments of order {args.order}; SLSQP (scipy, through "
           f"OpenMDAO's ScipyOptimizeDriver), tol 1e-6")
     print()
     rows = {}
     with tempfile.TemporaryDirectory(prefix="bench_dymos_") as work, _chdir(work):
-        for guess in ("linear", "eclimb"):
+        for guess in ("linear", *flights):
             p, phase = min_time_climb_problem(args.transcription, args.segments, args.order, args.maxiter)
             if guess == "linear":
                 set_linear_guess(phase)
                 guess_time = LINEAR_GUESS["duration"]
             else:
-                eclimb.set_dymos_guess(phase, trajectory, states=STATES, controls=CONTROLS)
-                guess_time = float(trajectory["t"][-1])
+                eclimb.set_dymos_guess(phase, flights[guess], states=STATES, controls=CONTROLS)
+                guess_time = float(flights[guess]["t"][-1])
             rows[guess] = dict(solve(p), guess_time=guess_time)
             p.cleanup()
     print(f"{'guess':<8} {'guess t_f':>10} {'iterations':>11} {'evaluations':>12} {'seconds':>9} {'CPU s':>7} {'final time':>11}"
@@ -158,10 +165,14 @@ def main(argv=None) -> None:
     for guess, r in rows.items():
         print(f"{guess:<8} {r['guess_time']:>8.1f} s {r['iterations']!s:>11} {r['evaluations']:>12} "
               f"{r['seconds']:>9.1f} {r['cpu']:>7.1f} {r['final_time']:>9.2f} s  {'converged' if r['success'] else r['message']}")
-    a, b = rows["linear"]["final_time"], rows["eclimb"]["final_time"]
-    same = all(r["success"] for r in rows.values()) and abs(a - b) < 0.1
-    print(f"\nfinal times differ by {abs(a - b):.3g} s ({'the same optimum' if same else 'NOT the same optimum'}); "
-          f"{(b / OPTIMUM - 1) * 100:+.2f} % from Dymos' verified {OPTIMUM:.0f} s")
+    done = {guess: r["final_time"] for guess, r in rows.items() if r["success"]}
+    print(f"\nconverged from {', '.join(done) or 'none'}", end="")
+    if done:
+        spread = max(done.values()) - min(done.values())
+        print(f": final times within {spread:.3g} s ({'the same optimum' if spread < 0.1 else 'NOT the same optimum'}); "
+              f"{(min(done.values()) / OPTIMUM - 1) * 100:+.2f} % from Dymos' verified {OPTIMUM:.0f} s")
+    else:
+        print()
 
 
 if __name__ == "__main__":

@@ -66,8 +66,10 @@ def set_dymos_guess(phase, trajectory, states: Mapping[str, str] | None = None,
     Dymos' ``Phase.set_state_val`` / ``set_control_val``), the trajectory's span mapped
     onto the phase's, after conversion from the trajectory's ``units`` attribute
     (CF/UDUNITS, see :func:`openmdao_units`) to the units the phase declares for it
-    (with OpenMDAO's unit conversion). A variable without a ``units`` attribute, or a
-    phase variable without units, is set unconverted.
+    (with OpenMDAO's unit conversion), and clipped into the ``lower``/``upper`` bounds the
+    phase declares for it (a flight that arrives a centimetre above an altitude bound would
+    otherwise be an invalid design variable). A variable without a ``units`` attribute, or
+    a phase variable without units, is set unconverted.
 
     Parameters
     ----------
@@ -151,7 +153,12 @@ def set_dymos_guess(phase, trajectory, states: Mapping[str, str] | None = None,
                 raise OptionError(f"{kind} {name!r}: phase {_phase_name(phase)} has no such {kind} "
                                   f"(its {kind}s: {have})")
             units = options[name]["units"]
-            todo.append((kind, name, values(var, units, f"{kind} {name!r} (from {var!r})"), units))
+            vals = values(var, units, f"{kind} {name!r} (from {var!r})")
+            # into the bounds the phase declares (in its units): a guess outside them is an
+            # invalid design variable to OpenMDAO, e.g. a flight arriving 1 cm above h's bound
+            lower, upper = options[name]["lower"], options[name]["upper"]
+            vals = np.clip(vals, -np.inf if lower is None else lower, np.inf if upper is None else upper)
+            todo.append((kind, name, vals, units))
 
     if time:
         phase.set_time_val(initial=float(t[0]), duration=float(t[-1] - t[0]), units=t_units)

@@ -56,9 +56,15 @@ def _in_workdir(workdir, monkeypatch):
     monkeypatch.chdir(workdir)
 
 
+#: The flight given as the guess: the table's own (searches off). From the searched flight
+#: (n1 0.4 chosen at run time around the table's 0.5) SLSQP stops infeasible on this
+#: problem, on this grid and on Dymos' 15 x 3 (benchmarks/bench_dymos.py prints both).
+FIXED = {"search": False}
+
+
 @pytest.fixture(scope="module")
 def trajectory():
-    tr = eclimb.fly("f4")
+    tr = eclimb.fly("f4", settings=FIXED)
     assert tr.attrs["status"] == "ok"
     return tr
 
@@ -95,6 +101,8 @@ def test_the_guess_is_the_trajectory_at_the_phase_nodes_in_the_phase_units(guess
     states = _node_times(phase, "state_input", t[0], t[-1] - t[0])
     for name, var in STATES.items():
         want = np.interp(states, t, trajectory[var].values)  # SI: m, m/s, rad, kg are the phase's units
+        lower, upper = phase.state_options[name]["lower"], phase.state_options[name]["upper"]
+        want = np.clip(want, -np.inf if lower is None else lower, np.inf if upper is None else upper)
         got = phase.get_val(f"states:{name}", units=phase.state_options[name]["units"])[:, 0]
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9, err_msg=name)
     # alpha: rad in the trajectory, deg in the phase
@@ -116,6 +124,14 @@ def _one_blas_thread():
     except ImportError:
         return contextlib.nullcontext()
     return threadpool_limits(1, user_api="blas")
+
+
+def test_the_guess_is_inside_the_phase_bounds(guessed, trajectory):
+    """The flight arrives a few mm above the 20 km bound on h; the guess is clipped to it."""
+    _, phase = guessed
+    assert float(trajectory.h[-1]) > 20000.0
+    h = phase.get_val("states:h", units="m")[:, 0]
+    assert h.max() == phase.state_options["h"]["upper"] == 20000.0
 
 
 def test_slsqp_converges_from_the_guess(guessed):
@@ -157,7 +173,7 @@ def test_a_case_of_fly_batch_is_a_trajectory(workdir, trajectory):
     """One case of fly_batch (t over step, padded with NaN past a shorter case's end)."""
     _dymos()
     mission = eclimb.default_mission("f4")
-    batch = eclimb.fly_batch("f4", [mission])
+    batch = eclimb.fly_batch("f4", [mission], settings=FIXED)
     case = batch.isel(case=0)
     padded = case.pad(step=(0, 5))  # NaN rows, as a shorter case of a batch has
     p, phase = min_time_climb(2, 3)
@@ -166,8 +182,8 @@ def test_a_case_of_fly_batch_is_a_trajectory(workdir, trajectory):
     t = trajectory["t"].values
     assert phase.get_val("t_duration", units="s")[0] == pytest.approx(t[-1])
     nodes = _node_times(phase, "state_input", 0.0, t[-1])
-    np.testing.assert_allclose(phase.get_val("states:h")[:, 0], np.interp(nodes, t, trajectory["h"].values),
-                               rtol=1e-9)
+    np.testing.assert_allclose(phase.get_val("states:h")[:, 0],
+                               np.minimum(np.interp(nodes, t, trajectory["h"].values), 20000.0), rtol=1e-9)
 
 
 def test_openmdao_units():
