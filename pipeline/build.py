@@ -1,13 +1,16 @@
-"""The table build: the energy-state optimum over (energy, mass, K) and its jumps, on dask.
+"""The table build: the energy-state optimum over (energy, mass, K), its jumps and their
+transitions, on dask.
 
-One task computes one (mass, K) column over the whole energy grid and finds and
-refines the jumps of that column (a few seconds of work each: sensible tasks, and
-jump detection needs the whole column). Tasks run on dask's local process pool by
-default (threads are as fast since the numpy stages became compiled loops: the ssto's
-default table 10.9 s against 10.8 s on two cores, ``benchmarks/bench_build.py``; the
-pool's workers are killed with a failed or interrupted build), or on a
-dask.distributed cluster given by address or Client. The same graph runs either way
-and gives bit-identical tables.
+One task computes a block of energies at one mass for every K; one task per mass joins
+its blocks, finds and refines the jumps of each K column (jump detection needs the whole
+column) and searches each jump's departures (:mod:`.transitions`). Tasks run on dask's
+local process pool by default (threads are about as fast since the numpy stages became
+compiled loops: the ssto's default table 7.6 s against 9.1 s on two cores,
+``benchmarks/bench_build.py``; the pool's workers are killed with a failed or interrupted
+build), or on a dask.distributed cluster given by address or Client. The same graph runs
+either way and gives bit-identical tables. Then the build's own process flies every
+departure on with the runtime's flight (:mod:`.choice`), so that the table's transitions
+are what a flight flies.
 """
 
 from __future__ import annotations
