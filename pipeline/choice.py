@@ -35,18 +35,16 @@ __all__ = ["flown_transitions", "transition_window", "window_params", "fly_windo
 _PREDICTION_STEPS = 500
 
 
-def transition_window(energy: np.ndarray, Ebar: float, E_d: float, lower: float | None,
-                      upper: float | None) -> tuple[float, float]:
+def transition_window(energy: np.ndarray, Ebar: float, E_d: float, lower: float | None) -> tuple[float, float]:
     """The stretch of energy a jump's flights are compared over: from
     ``E0 = E_d − 0.1 (Ē − E_d)`` on the path (E_d the earliest departure of the jump's
-    pairs) to ``E1 = Ē + 3 (Ē − E0)``, room for the tracking law to close the rejoin's
-    altitude offset; within half-way to the neighbouring jumps (``lower``, ``upper``: their
-    Ē, None where there is none) and the energy axis. [m]"""
+    pairs), no lower than half-way from the jump below (``lower``: its Ē, None where there
+    is none) or the energy axis, to ``E1 = Ē + 3 (Ē − E0)``, room for the rejoin and for
+    the tracking law to close its altitude offset, within the energy axis. A jump above
+    may lie inside: every flight of the window tracks straight through it. [m]"""
     E0 = E_d - 0.1 * (Ebar - E_d)
     E0 = max(E0, 0.5 * (lower + E_d)) if lower is not None else max(E0, float(energy[0]))
-    E1 = Ebar + 3.0 * (Ebar - E0)
-    E1 = min(E1, 0.5 * (Ebar + upper)) if upper is not None else min(E1, float(energy[-1]))
-    return E0, E1
+    return E0, min(Ebar + 3.0 * (Ebar - E0), float(energy[-1]))
 
 
 def window_params(table: xr.Dataset, K: float, dt: float = 1.0):
@@ -202,8 +200,7 @@ def flown_transitions(table: xr.Dataset, dt: float = 1.0, *,
                 if not ok.any():
                     continue
                 E0, E1 = transition_window(energy, col[s], float(np.min(depart_E[s, :, :, j, k][ok])),
-                                           col[order[rank - 1]] if rank > 0 else None,
-                                           col[order[rank + 1]] if rank + 1 < len(order) else None)
+                                           col[order[rank - 1]] if rank > 0 else None)
                 costs = np.full((na, nb), np.nan)
                 for a, b in zip(*np.nonzero(ok)):
                     g = pair_guide(track, table, k, s, a, b, arrays)
