@@ -496,7 +496,7 @@ def _add_flown_transitions(ds: xr.Dataset, vehicle: Vehicle) -> xr.Dataset:
         ds[name] = (TRANSITION_DIMS, flown[name], {"units": units, "long_name": long_name})
     for name, what in (("best_n1", "first arc"), ("best_n2", "rejoin arc")):
         ds[name] = (JUMP_DIMS, flown[name], {"units": "1", "long_name": f"load factor of the {what} of the best "
-                                                                      "transition (least choice_cost)"})
+                                                                      "transition (least excess_cost)"})
     for name, (units, long_name) in CHOICE_VARIABLES.items():
         ds[name] = (JUMP_DIMS, flown[name], {"units": units, "long_name": long_name})
     return ds

@@ -111,10 +111,8 @@ def _flown(guide, vehicle, atm, p, rec, reason, slot) -> tuple[int, dict]:
     if span[:, R_Q].max() > vehicle.model.q_max * (1.0 + 1e-9):
         return TRANSITION_STATUS.index("dynamic_pressure_limit"), {}
     r = rec[hand]
-    gd = np.zeros(9)
-    passed = int(r[R_PASSED])
-    guide_at(guide, r[R_E], r[R_M], passed, gd)
-    gamma_b = _branch_angle(guide, vehicle.model, atm.table, p, r[STATE].copy(), r[R_ALPHA], passed, np.zeros(9))
+    gd = np.zeros(9)  # the guidance at the hand-over, as _branch_angle looks it up
+    gamma_b = _branch_angle(guide, vehicle.model, atm.table, p, r[STATE].copy(), r[R_ALPHA], int(r[R_PASSED]), gd)
     t, fuel, cost, _ = energy_state_prediction(guide, float(rec[d, R_E]), float(r[R_E]), float(rec[d, R_M]),
                                                _PREDICTION_STEPS)
     out = {"gamma_bar": rec[bar, R_GAMMA], "h_bar": rec[bar, R_H], "rejoin_E": r[R_E], "rejoin_dh": r[R_H] - gd[0],

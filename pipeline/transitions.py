@@ -45,10 +45,9 @@ class ArcResult(NamedTuple):
 
 
 def _lane_interp(nodes, lanes, E):
-    """Per-lane linear interpolation in E of node values (clamped at the ends); E of shape
-    (L,) or (L, k): k energies per lane."""
+    """Per-lane linear interpolation in E of node values (clamped at the ends): one energy
+    per lane."""
     energy, values = nodes
-    lanes = np.reshape(lanes, np.shape(lanes) + (1,) * (np.ndim(E) - 1))
     i = np.clip(np.searchsorted(energy, E) - 1, 0, energy.size - 2)
     w = np.clip((E - energy[i]) / (energy[i + 1] - energy[i]), 0.0, 1.0)
     return values[lanes, i] * (1.0 - w) + values[lanes, i + 1] * w
